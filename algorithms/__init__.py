@@ -1,0 +1,14 @@
+"""The algorithm registry: name -> Algorithm. A new method is one module plus one line here."""
+from __future__ import annotations
+
+from algorithms.base import Algorithm
+from algorithms.bc import BC
+from benchmark.errors import unknown
+
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC]}
+
+
+def get_algorithm(name: str) -> Algorithm:
+    if name not in ALGORITHMS:
+        raise unknown("algorithm", name, ALGORITHMS)
+    return ALGORITHMS[name]

@@ -1,0 +1,33 @@
+"""What an algorithm is to the harness: a name, its settings file, and a `train(ctx)` function.
+
+`train` receives a `benchmark.runner.RunContext` (the noisy demonstrations, the clean env's task,
+the budget and an `evaluate` hook) and returns nothing: everything it reports goes through the
+context, so the runner alone owns seeding, storage and evaluation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+import yaml
+
+if TYPE_CHECKING:
+    from benchmark.runner import RunContext
+
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    name: str
+    description: str
+    train: Callable[["RunContext"], None]
+    offline: bool  # budget in gradient updates (True) or env steps (False)
+    config_file: str  # YAML in algorithms/configs: `default:` plus per-env overrides
+    overrides: tuple[tuple[str, Any], ...] = ()  # variant settings on top of the file
+
+    def config(self, env: str) -> dict[str, Any]:
+        """The resolved settings for `env`: defaults, then the env's overrides, then the variant's."""
+        raw = yaml.safe_load((CONFIG_DIR / self.config_file).read_text())
+        return {**raw["default"], **(raw.get(env) or {}), **dict(self.overrides)}

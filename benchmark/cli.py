@@ -1,0 +1,135 @@
+"""The `bench` command line. Each subcommand parses, validates, then calls one library function."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from benchmark.errors import UserError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad input in one line with exit code 2 (no usage dump)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def cmd_list(args) -> int:
+    from algorithms import ALGORITHMS
+    from benchmark.presets import PRESETS
+    from benchmark.suites import suites
+    from benchmark.tasks import tasks
+    from datasets.anchor import ANCHORS
+    from datasets.noise import NOISES
+
+    def section(title, rows):
+        print(f"{title}:")
+        width = max(len(name) for name, _ in rows)
+        for name, text in rows:
+            print(f"  {name:<{width}}  {text}")
+        print()
+
+    section("environments", [(t.name, f"{t.gym_id}: {t.description}") for t in tasks().values()])
+    section("noise types", [(n.name, n.description + ("" if n.in_paper else " [beyond paper]"))
+                            for n in NOISES.values()])
+    section("anchor buffers", list(ANCHORS.items()))
+    section("algorithms", [(a.name, a.description) for a in ALGORITHMS.values()])
+    section("presets", [(p.name, p.summary()) for p in PRESETS.values()])
+    section("suites", [(s.name, s.summary()) for s in suites().values()])
+    return 0
+
+
+def cmd_expert(args) -> int:
+    from datasets.expert import train_expert
+    from datasets.store import DEMO_EPISODES, collect, default_dataset_id, minari_root, write_minari
+
+    folder = train_expert(args.env, steps=args.steps, seed=args.seed, force=args.force,
+                          progress=not args.quiet)
+    import json
+    evaluation = json.loads((folder / "expert.json").read_text())["evaluation"]
+    print(f"expert for {args.env}: {evaluation['return_mean']:.1f} +- {evaluation['return_std']:.1f} "
+          f"over {evaluation['episodes']} episodes; stored in {folder}")
+    dataset = minari_root() / default_dataset_id(args.env)
+    if dataset.exists():
+        import shutil
+        shutil.rmtree(dataset)  # the old demonstrations came from the replaced expert
+    print(f"demonstrations: {write_minari(collect(args.env, DEMO_EPISODES), default_dataset_id(args.env))}")
+    return 0
+
+
+def cmd_data(args) -> int:
+    from datasets.prepare import noisy_demonstrations
+    from datasets.store import write_minari
+    from datasets.store import data_root
+
+    if args.format == "npz" and args.out is None:
+        raise UserError("--format npz needs --out FILE")
+    if args.out is not None and args.out.exists() and not args.force:
+        raise UserError(f"{args.out} already exists; pass --force to overwrite it")
+    demos = noisy_demonstrations(args.env, args.noise, args.seed, args.episodes, args.source)
+    if args.format == "npz":
+        demos.save_npz(args.out)
+        print(args.out)
+        return 0
+    if demos.meta["noise"] == "none" and args.source is None and args.episodes is None:
+        from datasets.store import default_dataset_id, minari_root
+        print(minari_root() / default_dataset_id(args.env))
+        return 0
+    tag = demos.meta["noise"].replace(":", "-").replace("=", "").replace(",", "-")
+    dataset_id = f"bench/{args.env}/{tag}-seed{args.seed}-ep{len(demos.episodes)}-v0"
+    root = data_root() / "derived"
+    folder = root / dataset_id
+    if not folder.exists():
+        write_minari(demos, dataset_id, root=root)
+    print(folder)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="bench", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sub.add_parser("list", help="registered environments, noises, algorithms, presets and suites")
+
+    e = sub.add_parser("expert", help="train a PPO expert, evaluate it (100 episodes), collect its demos")
+    e.add_argument("--env", required=True)
+    e.add_argument("--steps", type=int, help="env steps (default: the env's setting)")
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--force", action="store_true", help="replace an existing expert")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    d = sub.add_parser("data", help="build a clean or noisy demonstration dataset and print where it is")
+    d.add_argument("--env", required=True)
+    d.add_argument("--noise", default="none", help="a noise type, optionally with parameters: gaussian:sigma=0.5")
+    d.add_argument("--seed", type=int, default=0, help="draws the noise operator")
+    d.add_argument("--episodes", type=int, help="use the first K episodes (default: all)")
+    d.add_argument("--source", help="a local Minari dataset id, a dataset folder or an .npz file")
+    d.add_argument("--format", choices=("minari", "npz"), default="minari")
+    d.add_argument("--out", type=Path, help="output file for --format npz")
+    d.add_argument("--force", action="store_true", help="overwrite --out")
+
+    from benchmark.run_cli import add_run_parser
+    add_run_parser(sub)
+    return p
+
+
+COMMANDS = {"list": cmd_list, "expert": cmd_expert, "data": cmd_data}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from benchmark.run_cli import RUN_COMMANDS
+    handler = {**COMMANDS, **RUN_COMMANDS}[args.command]
+    try:
+        return handler(args)
+    except UserError as e:
+        print(f"bench: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("bench: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

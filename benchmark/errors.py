@@ -1,0 +1,10 @@
+"""One exception type for bad user input, so the CLI can print one line and exit 2."""
+
+
+class UserError(Exception):
+    """Bad input from the user: an unknown name, a bad number, a missing or corrupt file."""
+
+
+def unknown(kind: str, name: str, choices) -> UserError:
+    """The standard error for a name that is not registered, listing the valid choices."""
+    return UserError(f"unknown {kind} {name!r}; valid choices: {', '.join(sorted(choices))}")

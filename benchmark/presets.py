@@ -1,0 +1,48 @@
+"""Named budgets (smoke, quick, paper), kept as data in `configs/presets.yaml`."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import yaml
+
+from benchmark.errors import unknown
+from benchmark.paths import CONFIG_DIR
+
+# Measured on this project's 2-core CI machine (see README, "Presets and their cost"):
+# single-core throughput used for the cost estimates printed by `bench list`.
+REFERENCE_ENV_STEPS_PER_S = 600.0  # SB3 PPO (2048 x 64 x 10) on Hopper-v5, one thread
+REFERENCE_OFFLINE_UPDATES_PER_S = 700.0  # BC, batch 256, (128, 128) MLP, one thread
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    description: str
+    env_steps: int
+    offline_updates: int
+    evaluations: int
+    eval_episodes: int
+    final_eval_episodes: int
+
+    def summary(self) -> str:
+        online_min = self.env_steps / REFERENCE_ENV_STEPS_PER_S / 60
+        offline_min = self.offline_updates / REFERENCE_OFFLINE_UPDATES_PER_S / 60
+        return (f"{self.description}; {self.env_steps:,} env steps (~{online_min:.1f} core-min per "
+                f"online run), {self.offline_updates:,} BC updates (~{offline_min:.1f} core-min), "
+                f"{self.evaluations} evals x {self.eval_episodes} episodes, final {self.final_eval_episodes}")
+
+
+@lru_cache(maxsize=None)
+def presets() -> dict[str, Preset]:
+    raw = yaml.safe_load((CONFIG_DIR / "presets.yaml").read_text())
+    return {name: Preset(name=name, **rec) for name, rec in raw.items()}
+
+
+PRESETS = presets()
+
+
+def get_preset(name: str) -> Preset:
+    if name not in PRESETS:
+        raise unknown("preset", name, PRESETS)
+    return PRESETS[name]

@@ -1,0 +1,45 @@
+"""The `bench run` subcommand (kept apart from cli.py so each command reads on its own)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from benchmark.errors import UserError
+from benchmark.paths import results_root
+
+
+def add_run_parser(sub) -> None:
+    r = sub.add_parser("run", help="run a sweep (resumable): algorithms x envs x noises x seeds")
+    r.add_argument("--algo", help="names, comma-separated, or all")
+    r.add_argument("--env", help="names, comma-separated, or all")
+    r.add_argument("--noise", default="all", help="noise settings, comma-separated, or all (the paper's six)")
+    r.add_argument("--seeds", type=int, default=3, help="number of seeds, 0..K-1 (default 3)")
+    r.add_argument("--suite", help="a named grid from benchmark/configs/suites")
+    r.add_argument("--preset", default="quick", help="smoke | quick | paper (default quick)")
+    r.add_argument("--steps", type=int, help="override the preset's budget")
+    r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    r.add_argument("--backend", default="local")
+    r.add_argument("--out", type=Path, help="store folder (default results/<suite or sweep>-<preset>)")
+
+
+def cmd_run(args) -> int:
+    from benchmark.presets import get_preset
+    from benchmark.suites import get_suite
+    from benchmark.sweep import grid_specs, make_grid, run_sweep
+
+    get_preset(args.preset)
+    if args.suite:
+        if args.algo or args.env:
+            raise UserError("--suite fixes the grid; do not combine it with --algo or --env")
+        suite = get_suite(args.suite)
+        grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds)
+    else:
+        if not args.algo or not args.env:
+            raise UserError("give --algo and --env (names, comma-separated, or all), or --suite NAME")
+        grid = make_grid(args.algo, args.env, args.noise, args.seeds)
+    out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
+    specs = grid_specs(grid, args.preset, args.steps)
+    return run_sweep(specs, out.resolve(), args.workers, args.backend)
+
+
+RUN_COMMANDS = {"run": cmd_run}

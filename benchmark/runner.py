@@ -1,0 +1,154 @@
+"""`run_one(spec)`: the only place that seeds, builds, trains and evaluates a run.
+
+It writes into a private staging folder and publishes it as `runs/<id>/` in one rename when the
+run has finished (ok or failed), so a crash or kill -9 never leaves a half-written run that counts
+as done. The algorithm talks to the harness only through `RunContext`.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import random
+import shutil
+import time
+import traceback
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from algorithms import get_algorithm
+from benchmark.atomic import publish_dir, write_json
+from benchmark.evaluation import evaluate
+from benchmark.spec import RunSpec
+from benchmark.tasks import get_task
+from benchmark.versions import git_commit, package_versions
+from datasets.prepare import noisy_demonstrations
+
+EVAL_SEED = 1_000_000  # learning-curve episodes start from reset(seed=EVAL_SEED + 1000*seed + k)
+FINAL_EVAL_SEED = 2_000_000  # final-result episodes, disjoint from the curve's
+
+
+class NonFiniteError(RuntimeError):
+    """A loss, diagnostic or return became NaN or infinite: the run is recorded as failed."""
+
+
+class RunContext:
+    """What an algorithm may use: data, budget, settings, and hooks to evaluate and log."""
+
+    def __init__(self, spec: RunSpec, folder: Path):
+        self.spec = spec
+        self.folder = folder
+        self.task = get_task(spec.env)
+        self.config: dict[str, Any] = spec.config
+        self.budget = spec.budget
+        self.eval_points = set(spec.eval_points())
+        self.demos = noisy_demonstrations(spec.env, spec.noise, spec.seed, spec.demo_episodes, spec.dataset)
+        space = self.task.make_env().action_space
+        self.task_action_bounds = (space.low, space.high)
+        self.rows: list[dict[str, float]] = []
+        self._log = open(folder / "log.txt", "a", buffering=1)
+        self._tb = None
+        self.final: dict[str, float] | None = None
+
+    # --- reporting ---------------------------------------------------------------------------
+    def log(self, message: str) -> None:
+        self._log.write(f"{time.strftime('%H:%M:%S')} {message}\n")
+
+    @property
+    def tensorboard(self):
+        if self._tb is None:
+            from torch.utils.tensorboard import SummaryWriter
+            self._tb = SummaryWriter(str(self.folder / "tb"))
+        return self._tb
+
+    def evaluate(self, act: Callable[[np.ndarray], np.ndarray], env_steps: int = 0, updates: int = 0,
+                 **diagnostics: float) -> dict[str, float]:
+        """One point of the learning curve: evaluate `act` and record it with the diagnostics."""
+        seed = EVAL_SEED + 1000 * self.spec.seed
+        result = evaluate(act, self.task, self.spec.eval_episodes, seed)
+        row = {"env_steps": env_steps, "updates": updates, "return_mean": result["return_mean"],
+               "return_std": result["return_std"], "length_mean": result["length_mean"], **diagnostics}
+        bad = [k for k, v in row.items() if not math.isfinite(float(v))]
+        if bad:
+            raise NonFiniteError(f"non-finite {', '.join(bad)} at {self.spec.budget_unit} "
+                                 f"{env_steps or updates}")
+        self.rows.append(row)
+        x = env_steps if self.spec.budget_unit == "env_steps" else updates
+        for key, value in row.items():
+            if key not in ("env_steps", "updates"):
+                self.tensorboard.add_scalar(key, value, x)
+        self.log(f"{self.spec.budget_unit} {x}: return {row['return_mean']:.1f} +- {row['return_std']:.1f} "
+                 + " ".join(f"{k}={v:.4g}" for k, v in diagnostics.items()))
+        self._write_metrics()
+        return row
+
+    def finish(self, act: Callable[[np.ndarray], np.ndarray]) -> None:
+        """The final result: the trained policy evaluated on more episodes, on unseen start states."""
+        self.final = evaluate(act, self.task, self.spec.final_eval_episodes,
+                              FINAL_EVAL_SEED + 1000 * self.spec.seed)
+        if not math.isfinite(self.final["return_mean"]):
+            raise NonFiniteError("non-finite final return")
+
+    def _write_metrics(self) -> None:
+        keys = list(dict.fromkeys(k for row in self.rows for k in row))
+        with open(self.folder / "metrics.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=keys)
+            writer.writeheader()
+            writer.writerows(self.rows)
+
+    def close(self) -> None:
+        self._log.close()
+        if self._tb is not None:
+            self._tb.close()
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    torch.set_num_threads(1)
+
+
+def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
+    """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row."""
+    final_dir = out_dir / "runs" / spec.run_id
+    staging = out_dir / ".staging" / f"{spec.run_id}.{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    write_json(staging / "config.json", {"run_id": spec.run_id, "spec": asdict(spec),
+                                         "git_commit": git_commit(), "versions": package_versions()})
+    start = time.time()
+    seed_everything(spec.seed)
+    ctx = None
+    result: dict[str, Any] = {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env,
+                              "noise": spec.noise, "seed": spec.seed, "preset": spec.preset,
+                              "budget": spec.budget, "budget_unit": spec.budget_unit}
+    try:
+        ctx = RunContext(spec, staging)
+        ctx.log(f"start {spec.label} ({spec.preset}, {spec.budget} {spec.budget_unit})")
+        get_algorithm(spec.algo).train(ctx)
+        if ctx.final is None:
+            raise RuntimeError(f"algorithm {spec.algo!r} returned without calling ctx.finish(policy)")
+        task = ctx.task
+        best = max((r["return_mean"] for r in ctx.rows), default=ctx.final["return_mean"])
+        env_steps = max((r["env_steps"] for r in ctx.rows), default=0)
+        result.update(status="ok", error="", return_mean=ctx.final["return_mean"],
+                      return_std=ctx.final["return_std"], length_mean=ctx.final["length_mean"],
+                      best_return=best, normalized_return=task.normalize(ctx.final["return_mean"]),
+                      best_normalized_return=task.normalize(best), env_steps=int(env_steps))
+        ctx.log(f"done: final return {result['return_mean']:.1f} +- {result['return_std']:.1f}")
+    except Exception as e:  # a failed run is a result, not a crash of the sweep
+        message = f"{type(e).__name__}: {e}".splitlines()[0]
+        result.update(status="failed", error=message)
+        (staging / "log.txt").open("a").write(traceback.format_exc())
+    finally:
+        if ctx is not None:
+            ctx.close()
+    result["wall_s"] = round(time.time() - start, 2)
+    write_json(staging / "result.json", result)
+    publish_dir(staging, final_dir)
+    return result

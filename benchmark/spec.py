@@ -1,0 +1,63 @@
+"""A run is a pure function of its resolved spec; its id is a hash of that spec."""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from algorithms import get_algorithm
+from benchmark.errors import UserError
+from benchmark.presets import get_preset
+from benchmark.tasks import get_task
+from datasets.noise import canonical_noise
+from datasets.store import DEMO_EPISODES, dataset_fingerprint, default_dataset_id
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    algo: str
+    env: str
+    noise: str  # canonical spelling, e.g. "gaussian:sigma=0.5"
+    seed: int  # seeds torch, numpy, the env, and draws the noise operator
+    preset: str
+    budget: int  # env steps (online methods) or gradient updates (offline methods)
+    budget_unit: str  # "env_steps" or "updates"
+    evaluations: int
+    eval_episodes: int
+    final_eval_episodes: int
+    demo_episodes: int
+    dataset: str
+    dataset_sha256: str
+    config: dict[str, Any] = field(hash=False)
+
+    @property
+    def run_id(self) -> str:
+        blob = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+    @property
+    def label(self) -> str:
+        return f"{self.algo} {self.env} {self.noise} seed{self.seed}"
+
+    def eval_points(self) -> list[int]:
+        """Budget values at which the learning curve is sampled (evenly spaced, ending at budget)."""
+        return sorted({max(1, round(self.budget * (k + 1) / self.evaluations))
+                       for k in range(self.evaluations)})
+
+
+def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: int | None = None,
+              dataset: str | None = None) -> RunSpec:
+    algorithm, task, budget = get_algorithm(algo), get_task(env), get_preset(preset)
+    if seed < 0:
+        raise UserError(f"seed must be >= 0, got {seed}")
+    if steps is not None and steps < 1:
+        raise UserError(f"--steps must be a positive number, got {steps}")
+    dataset = dataset or default_dataset_id(task.name)
+    total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)
+    return RunSpec(
+        algo=algorithm.name, env=task.name, noise=canonical_noise(noise), seed=seed, preset=budget.name,
+        budget=int(total), budget_unit="updates" if algorithm.offline else "env_steps",
+        evaluations=budget.evaluations, eval_episodes=budget.eval_episodes,
+        final_eval_episodes=budget.final_eval_episodes, demo_episodes=DEMO_EPISODES,
+        dataset=dataset, dataset_sha256=dataset_fingerprint(dataset), config=algorithm.config(task.name))

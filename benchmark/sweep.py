@@ -1,0 +1,108 @@
+"""A sweep: expand a grid into specs, skip what is finished, run the rest, keep runs.csv current."""
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from algorithms import ALGORITHMS
+from benchmark.errors import UserError, unknown
+from benchmark.executors import BACKENDS
+from benchmark.spec import RunSpec, make_spec
+from benchmark.store import finished_results, write_runs_csv
+from benchmark.tasks import tasks
+from datasets.noise import PAPER_NOISES, parse_noise
+
+
+@dataclass(frozen=True)
+class Grid:
+    algos: tuple[str, ...]
+    envs: tuple[str, ...]
+    noises: tuple[str, ...]
+    seeds: int
+
+
+def expand(value: str | tuple[str, ...], every: tuple[str, ...], kind: str, registry) -> tuple[str, ...]:
+    """'a,b' or 'all' (or a list from a suite) -> names, each checked against its registry."""
+    names = value.split(",") if isinstance(value, str) else list(value)
+    if names == ["all"]:
+        return every
+    for name in names:
+        if kind == "noise":
+            parse_noise(name)
+        elif name not in registry:
+            raise unknown(kind, name, registry)
+    return tuple(dict.fromkeys(names))
+
+
+def make_grid(algos, envs, noises, seeds: int) -> Grid:
+    if seeds < 1:
+        raise UserError(f"--seeds must be at least 1, got {seeds}")
+    return Grid(expand(algos, tuple(ALGORITHMS), "algorithm", ALGORITHMS),
+                expand(envs, tuple(tasks()), "env", tasks()),
+                expand(noises, PAPER_NOISES, "noise", None), seeds)
+
+
+def grid_specs(grid: Grid, preset: str, steps: int | None) -> list[RunSpec]:
+    return [make_spec(a, e, n, s, preset, steps)
+            for a in grid.algos for e in grid.envs for n in grid.noises for s in range(grid.seeds)]
+
+
+def check_writable(out_dir: Path) -> None:
+    """Fail before anything is created if `out_dir` cannot be made or written."""
+    probe = out_dir
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise UserError(f"output folder {out_dir} is not writable ({probe} is not a writable folder)")
+
+
+def _fmt_eta(seconds: float) -> str:
+    seconds = int(seconds)
+    return f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else f"{seconds // 60}m{seconds % 60:02d}s"
+
+
+def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local") -> int:
+    """Run what is missing; returns the exit code (0 all ok, 1 some failed)."""
+    if backend not in BACKENDS:
+        raise unknown("backend", backend, BACKENDS)
+    if workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+    check_writable(out_dir)
+    unique = list({s.run_id: s for s in specs}.values())
+    done = finished_results(out_dir) if out_dir.exists() else {}
+    ok_ids = {rid for rid, r in done.items() if r.get("status") == "ok"}
+    pending = [s for s in unique if s.run_id not in ok_ids]
+    retried = sum(1 for s in pending if s.run_id in done)
+    print(f"bench run: {len(unique)} runs, {len(unique) - len(pending)} already finished (skipped), "
+          f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
+          f"{min(workers, max(len(pending), 1))} workers; store {out_dir}", file=sys.stderr)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    shutil.rmtree(out_dir / ".staging", ignore_errors=True)  # leftovers of killed runs
+    failures: list[dict] = []
+    start, finished = time.time(), 0
+    executor = BACKENDS[backend](min(workers, max(len(pending), 1)))
+    for result in executor.run(pending, out_dir):
+        finished += 1
+        write_runs_csv(out_dir)
+        if result["status"] != "ok":
+            failures.append(result)
+        elapsed = time.time() - start
+        eta = elapsed / finished * (len(pending) - finished)
+        running = min(executor.workers, len(pending) - finished)
+        outcome = (f"return {result['return_mean']:.1f} (norm {result['normalized_return']:.2f})"
+                   if result["status"] == "ok" else f"FAILED: {result['error']}")
+        print(f"[{finished}/{len(pending)} done, {running} running, {len(failures)} failed, "
+              f"ETA {_fmt_eta(eta)}] {result['algo']} {result['env']} {result['noise']} "
+              f"seed{result['seed']}: {outcome} ({result['wall_s']:.0f}s)", file=sys.stderr)
+    csv_path = write_runs_csv(out_dir)
+    shutil.rmtree(out_dir / ".staging", ignore_errors=True)
+    print(f"bench run: {len(pending) - len(failures)} ok, {len(failures)} failed in "
+          f"{_fmt_eta(time.time() - start)}; results in {csv_path}", file=sys.stderr)
+    for r in failures:
+        print(f"  failed: {r['algo']} {r['env']} {r['noise']} seed{r['seed']} ({r['run_id']}): "
+              f"{r['error']}", file=sys.stderr)
+    return 1 if failures else 0

@@ -1,0 +1,45 @@
+"""The task registry: one frozen record per environment, loaded from `configs/tasks.yaml`."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import gymnasium as gym
+import yaml
+
+from benchmark.errors import unknown
+from benchmark.paths import CONFIG_DIR
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    gym_id: str
+    description: str
+    max_episode_steps: int
+    embedding_dim: int
+    paper_expert_return: float | None
+    expert_return: float | None
+    random_return: float | None
+
+    def make_env(self, **kwargs) -> gym.Env:
+        return gym.make(self.gym_id, max_episode_steps=self.max_episode_steps, **kwargs)
+
+    def normalize(self, ret: float) -> float:
+        """(R - R_random) / (R_expert - R_random); NaN when either reference is unknown."""
+        if self.expert_return is None or self.random_return is None:
+            return float("nan")
+        return (ret - self.random_return) / (self.expert_return - self.random_return)
+
+
+@lru_cache(maxsize=None)
+def tasks() -> dict[str, Task]:
+    raw = yaml.safe_load((CONFIG_DIR / "tasks.yaml").read_text())
+    return {name: Task(name=name, **rec) for name, rec in raw.items()}
+
+
+def get_task(name: str) -> Task:
+    try:
+        return tasks()[name]
+    except KeyError:
+        raise unknown("env", name, tasks()) from None

@@ -1,0 +1,62 @@
+"""Anchor buffers: non-expert data in the noisy domain (paper §4.2).
+
+`shuffle` (DIDA's anchor-buffer-shuffle): the noisy expert's states and next states permuted
+independently, so every (s, s') pair is broken and no longer follows the dynamics, while each state
+keeps the noisy domain. `random` (TPIL's anchor-buffer-random): random-policy rollouts in the clean
+env passed through the very same noise operator as the expert data.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from benchmark.tasks import get_task
+from datasets.demos import Demonstrations, Episode
+from datasets.noise import draw_noise
+
+ANCHORS = {
+    "shuffle": "noisy expert transitions with s and s' permuted independently (DIDA)",
+    "random": "random-policy rollouts in the clean env, through the same noise operator (TPIL)",
+}
+
+
+def broken_pairing(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Two permutations of range(n) that never pair an index with itself (n >= 2)."""
+    first = rng.permutation(n)
+    shift = rng.integers(1, n)  # a cyclic shift by 1..n-1 is a derangement
+    second = first[(np.arange(n) + shift) % n]
+    return first, second
+
+
+def shuffle_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndarray]:
+    """From noisy transitions, an anchor buffer of the same size with (s, s') pairs broken."""
+    rng = np.random.default_rng([seed, 0xA7C4])
+    first, second = broken_pairing(len(noisy["observations"]), rng)
+    return {"observations": noisy["observations"][first],
+            "next_observations": noisy["next_observations"][second],
+            "actions": noisy["actions"][first]}
+
+
+def random_anchor(env: str, noise: str, seed: int, n_transitions: int) -> dict[str, np.ndarray]:
+    """At least `n_transitions` random-policy transitions, noised like the expert data, cut to size."""
+    task = get_task(env)
+    gym_env = task.make_env()
+    gym_env.action_space.seed(seed)
+    episodes, total, i = [], 0, 0
+    while total < n_transitions:
+        obs, _ = gym_env.reset(seed=seed * 100_003 + i)
+        states, actions = [obs], []
+        done = False
+        while not done:
+            action = gym_env.action_space.sample()
+            obs, _, terminated, truncated, _ = gym_env.step(action)
+            states.append(obs)
+            actions.append(action)
+            done = terminated or truncated
+        episodes.append(Episode(np.asarray(states), np.asarray(actions), np.zeros(len(actions)),
+                                bool(terminated), bool(truncated)))
+        total += len(actions)
+        i += 1
+    demos = Demonstrations(tuple(episodes), {"env": env})
+    operator = draw_noise(noise, env, demos.obs_dim, seed)
+    rows = demos.with_states(operator(demos.states())).transitions()
+    return {k: rows[k][:n_transitions] for k in ("observations", "next_observations", "actions")}

@@ -1,0 +1,146 @@
+"""PPO experts: train with Stable-Baselines3, evaluate on the clean env, store without pickle.
+
+An expert is stored as `experts/<env>/policy.pt` (a dict of tensors: the SB3 policy weights and the
+observation-normalisation statistics, loadable with `torch.load(weights_only=True)`) and
+`experts/<env>/expert.json` (settings, the 100-episode evaluation, seeds, versions).
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import yaml
+from torch import nn
+
+from benchmark.atomic import publish_dir, staging_dir, write_json
+from benchmark.errors import UserError, unknown
+from benchmark.evaluation import evaluate
+from benchmark.paths import CONFIG_DIR, data_root
+from benchmark.tasks import Task, get_task
+from benchmark.versions import git_commit, package_versions
+
+ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+OBS_CLIP = 10.0  # VecNormalize's default clip_obs, applied identically at inference
+EVAL_EPISODES = 100  # the paper's protocol for the expert's return
+
+
+def expert_settings(env: str) -> dict[str, Any]:
+    table = yaml.safe_load((CONFIG_DIR / "expert_ppo.yaml").read_text())
+    if env not in table:
+        raise unknown("env for expert training", env, table)
+    return dict(table[env])
+
+
+def expert_dir(env: str) -> Path:
+    return data_root() / "experts" / env
+
+
+def _policy_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {
+        "net_arch": dict(pi=list(settings["net_arch"]), vf=list(settings["net_arch"])),
+        "activation_fn": ACTIVATIONS[settings.get("activation", "tanh")],
+    }
+    if "log_std_init" in settings:
+        kwargs["log_std_init"] = settings["log_std_init"]
+        kwargs["ortho_init"] = False
+    return kwargs
+
+
+@dataclass
+class ExpertPolicy:
+    """A deterministic expert: normalise the observation with stored statistics, take the mean action."""
+
+    policy: Any  # stable_baselines3 ActorCriticPolicy
+    obs_mean: np.ndarray
+    obs_var: np.ndarray
+    meta: dict[str, Any]
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        return np.clip((obs - self.obs_mean) / np.sqrt(self.obs_var + 1e-8), -OBS_CLIP, OBS_CLIP)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.policy.predict(self.normalize(obs).astype(np.float32), deterministic=True)
+        return action
+
+    @property
+    def return_mean(self) -> float:
+        return float(self.meta["evaluation"]["return_mean"])
+
+
+def random_return(task: Task, episodes: int = EVAL_EPISODES, seed: int = 0) -> dict[str, float]:
+    """The uniform-random policy's return, the zero point of normalised scores."""
+    space = task.make_env().action_space
+    space.seed(seed)
+    return evaluate(lambda _obs: space.sample(), task, episodes, seed)
+
+
+def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bool = True,
+                 eval_episodes: int = EVAL_EPISODES, force: bool = False) -> Path:
+    """Train, evaluate and store an expert for `env`; returns its folder."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    task = get_task(env)
+    settings = expert_settings(env)
+    if steps is not None:
+        if steps < 1:
+            raise UserError(f"--steps must be a positive number of env steps, got {steps}")
+        settings["steps"] = steps
+    final = expert_dir(env)
+    if final.exists() and not force:
+        raise UserError(f"an expert for {env!r} already exists at {final}; pass --force to replace it")
+
+    torch.set_num_threads(1)
+    vec = make_vec_env(lambda: task.make_env(), n_envs=settings["n_envs"], seed=seed)
+    vec = VecNormalize(vec, norm_obs=True, norm_reward=settings["normalize_reward"], clip_obs=OBS_CLIP)
+    ppo_keys = ("n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
+                "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
+    model = PPO("MlpPolicy", vec, seed=seed, device="cpu", verbose=0,
+                policy_kwargs=_policy_kwargs(settings),
+                **{k: settings[k] for k in ppo_keys if k in settings})
+    start = time.time()
+    model.learn(total_timesteps=int(settings["steps"]), progress_bar=progress)
+    train_s = time.time() - start
+
+    state = {f"policy.{k}": v for k, v in model.policy.state_dict().items()}
+    state["obs_mean"] = torch.as_tensor(vec.obs_rms.mean)
+    state["obs_var"] = torch.as_tensor(vec.obs_rms.var)
+    tmp = staging_dir(final)
+    torch.save(state, tmp / "policy.pt")
+    meta = {"env": env, "gym_id": task.gym_id, "seed": seed, "settings": settings,
+            "train_seconds": round(train_s, 1), "git_commit": git_commit(),
+            "versions": package_versions()}
+    write_json(tmp / "expert.json", meta)
+    expert = _load_from(tmp)
+    meta["evaluation"] = evaluate(expert.act, task, eval_episodes, seed=10_000 + seed)
+    write_json(tmp / "expert.json", meta)
+    publish_dir(tmp, final)
+    return final
+
+
+def _load_from(folder: Path) -> ExpertPolicy:
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    meta = json.loads((folder / "expert.json").read_text())
+    task = get_task(meta["env"])
+    env = task.make_env()
+    state = torch.load(folder / "policy.pt", weights_only=True, map_location="cpu")
+    policy = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 0.0,
+                               **_policy_kwargs(meta["settings"]))
+    policy.load_state_dict({k[len("policy."):]: v for k, v in state.items() if k.startswith("policy.")})
+    policy.eval()
+    return ExpertPolicy(policy, state["obs_mean"].numpy(), state["obs_var"].numpy(), meta)
+
+
+def load_expert(env: str) -> ExpertPolicy:
+    get_task(env)
+    folder = expert_dir(env)
+    if not (folder / "policy.pt").exists():
+        raise UserError(f"no expert for {env!r} at {folder}; train one with `bench expert --env {env}`")
+    return _load_from(folder)
