@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -76,7 +77,7 @@ def cmd_data(args) -> int:
         from datasets.store import default_dataset_id, minari_root
         print(minari_root() / default_dataset_id(args.env))
         return 0
-    tag = demos.meta["noise"].replace(":", "-").replace("=", "").replace(",", "-")
+    tag = re.sub(r"[^A-Za-z0-9-]+", "-", demos.meta["noise"].replace(".", "p"))  # Minari ids: [\w-]
     dataset_id = f"bench/{args.env}/{tag}-seed{args.seed}-ep{len(demos.episodes)}-v0"
     root = data_root() / "derived"
     folder = root / dataset_id

@@ -6,6 +6,7 @@ episode, step by step), so a clean and a noisy version of one source line up row
 """
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -93,7 +94,7 @@ def from_npz(path: Path) -> Demonstrations:
             if missing:
                 raise UserError(f"{path}: not a demonstration file, missing arrays {', '.join(missing)}")
             arr = {k: f[k] for k in NPZ_KEYS}
-    except (OSError, ValueError, EOFError) as e:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise UserError(f"{path}: unreadable or truncated npz file ({type(e).__name__})") from None
     episodes = []
     for i in np.unique(arr["episode_ids"]):

@@ -1,0 +1,52 @@
+"""Shared fixtures: a throw-away data root with a tiny expert, and a CLI runner."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def run_bench(*args: str, data_root: Path | None = None, check: bool = False,
+              timeout: float = 600, extra_env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run the real `bench` CLI in a subprocess (so exit codes and stderr are what users see)."""
+    env = dict(os.environ)
+    if data_root is not None:
+        env["BENCH_DATA_ROOT"] = str(data_root)
+    env.update(extra_env or {})
+    proc = subprocess.run([sys.executable, "-m", "benchmark.cli", *args], capture_output=True,
+                          text=True, env=env, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"bench {' '.join(args)} exited {proc.returncode}:\n{proc.stderr}")
+    return proc
+
+
+def assert_user_error(proc: subprocess.CompletedProcess, *fragments: str) -> None:
+    """Bad input: exit 2, exactly one line on stderr naming the problem, no traceback."""
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+
+
+@pytest.fixture(scope="session")
+def tiny_root(tmp_path_factory) -> Path:
+    """A data root holding a barely trained Hopper expert and its 50 demos, made by `bench expert`."""
+    root = tmp_path_factory.mktemp("data_root")
+    run_bench("expert", "--env", "hopper", "--steps", "512", "--quiet", data_root=root, check=True)
+    return root
+
+
+@pytest.fixture
+def use_root(monkeypatch):
+    """Point the library (in this process) at a data root."""
+    def _use(root: Path) -> Path:
+        monkeypatch.setenv("BENCH_DATA_ROOT", str(root))
+        return root
+    return _use

@@ -1,0 +1,149 @@
+"""`bench run`: specs and ids, the store, resume after kill -9, failures, bad input, determinism."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import algorithms
+from algorithms.base import Algorithm
+from benchmark.spec import make_spec
+from benchmark.store import RUNS_CSV_COLUMNS
+from benchmark.sweep import run_sweep
+from benchmark.tasks import get_task
+from tests.conftest import assert_user_error, run_bench
+
+SMOKE = ["--preset", "smoke", "--workers", "1"]
+
+
+def test_run_id_is_a_hash_of_the_resolved_spec(tiny_root, use_root):
+    use_root(tiny_root)
+    a = make_spec("bc", "hopper", "shuffle", 0, "smoke")
+    assert a.run_id == make_spec("bc", "hopper", "shuffle", 0, "smoke").run_id
+    assert len({a.run_id, make_spec("bc", "hopper", "shuffle", 1, "smoke").run_id,
+                make_spec("bc", "hopper", "none", 0, "smoke").run_id,
+                make_spec("bc", "hopper", "shuffle", 0, "quick").run_id,
+                make_spec("bc", "hopper", "shuffle", 0, "smoke", steps=300).run_id}) == 5
+    assert make_spec("bc", "hopper", "gaussian:sigma=0.1", 0, "smoke").run_id == \
+        make_spec("bc", "hopper", "gaussian", 0, "smoke").run_id
+    assert a.budget == 200 and a.budget_unit == "updates" and a.eval_points() == [100, 200]
+
+
+def test_normalised_score():
+    task = get_task("hopper")
+    assert task.normalize(task.random_return) == 0.0
+    assert task.normalize(task.expert_return) == 1.0
+
+
+def test_sweep_store_and_resume(tiny_root, tmp_path):
+    out = tmp_path / "store"
+    args = ["run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
+            "--out", str(out), "--preset", "smoke", "--workers", "2"]
+    first = run_bench(*args, data_root=tiny_root, check=True)
+    assert "4 to run" in first.stderr and "ETA" in first.stderr
+    runs = pd.read_csv(out / "runs.csv")
+    assert list(runs.columns) == RUNS_CSV_COLUMNS and len(runs) == 4
+    assert set(runs.status) == {"ok"} and runs.run_id.is_unique
+    assert sorted(zip(runs.noise, runs.seed)) == [("none", 0), ("none", 1), ("shuffle", 0), ("shuffle", 1)]
+    for run_id in runs.run_id:
+        folder = out / "runs" / run_id
+        config = json.loads((folder / "config.json").read_text())
+        assert config["run_id"] == run_id and "torch" in config["versions"] and config["git_commit"]
+        metrics = pd.read_csv(folder / "metrics.csv")
+        assert list(metrics.updates) == [100, 200] and "bc_loss" in metrics
+        result = json.loads((folder / "result.json").read_text())
+        assert result["best_return"] == metrics.return_mean.max()
+        assert any((folder / "tb").iterdir()) and (folder / "log.txt").read_text()
+    again = run_bench(*args, data_root=tiny_root, check=True)
+    assert "4 already finished (skipped), 0 to run" in again.stderr
+    pd.testing.assert_frame_equal(pd.read_csv(out / "runs.csv"), runs)
+
+
+def test_kill_9_mid_sweep_then_rerun_completes_exactly_the_missing(tiny_root, tmp_path):
+    out = tmp_path / "store"
+    args = [sys.executable, "-m", "benchmark.cli", "run", "--algo", "bc", "--env", "hopper",
+            "--noise", "none,shuffle,normal", "--seeds", "2", "--out", str(out), "--steps", "1500",
+            *SMOKE]
+    env = {**os.environ, "BENCH_DATA_ROOT": str(tiny_root)}
+    proc = subprocess.Popen(args, env=env, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "runs.csv").exists():
+        time.sleep(0.05)
+    time.sleep(0.3)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done_before = len(pd.read_csv(out / "runs.csv"))
+    assert 1 <= done_before < 6, "the kill should land mid-sweep"
+    rerun = run_bench(*args[3:], data_root=tiny_root, check=True)
+    assert f"{done_before} already finished (skipped), {6 - done_before} to run" in rerun.stderr
+    runs = pd.read_csv(out / "runs.csv")
+    assert len(runs) == 6 and runs.run_id.is_unique and set(runs.status) == {"ok"}
+    assert sorted(p.name for p in (out / "runs").iterdir()) == sorted(runs.run_id)
+    assert not (out / ".staging").exists()
+
+
+def _boom(ctx):
+    raise RuntimeError("deliberate failure")
+
+
+def _nan(ctx):
+    ctx.evaluate(lambda obs: np.zeros(3), updates=1, bc_loss=float("nan"))
+
+
+def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_root, tmp_path, monkeypatch, capsys):
+    use_root(tiny_root)
+    for name, fn in (("boom", _boom), ("nanloss", _nan)):
+        monkeypatch.setitem(algorithms.ALGORITHMS, name, Algorithm(name, "test", fn, True, "bc.yaml"))
+    specs = [make_spec(a, "hopper", "none", 0, "smoke") for a in ("boom", "bc", "nanloss")]
+    assert run_sweep(specs, tmp_path / "s", workers=1) == 1
+    runs = pd.read_csv(tmp_path / "s" / "runs.csv").set_index("algo")
+    assert runs.loc["bc", "status"] == "ok"
+    assert runs.loc["boom", "status"] == "failed" and "deliberate failure" in runs.loc["boom", "error"]
+    assert runs.loc["nanloss", "status"] == "failed" and "non-finite bc_loss" in runs.loc["nanloss", "error"]
+    err = capsys.readouterr().err
+    assert "1 ok, 2 failed" in err and "deliberate failure" in err
+    # a rerun retries the failed runs only
+    assert run_sweep(specs, tmp_path / "s", workers=1) == 1
+    assert "1 already finished (skipped), 2 to run (2 failed before, retried)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--algo", "dagger", "--env", "hopper"], "unknown algorithm 'dagger'; valid choices: bc"),
+    (["--algo", "bc", "--env", "ant"], "unknown env 'ant'"),
+    (["--algo", "bc", "--env", "hopper", "--noise", "salt"], "unknown noise 'salt'"),
+    (["--algo", "bc", "--env", "hopper", "--preset", "huge"], "unknown preset 'huge'; valid choices: paper, quick, smoke"),
+    (["--suite", "table9"], "unknown suite 'table9'"),
+    (["--algo", "bc", "--env", "hopper", "--seeds", "0"], "--seeds must be at least 1"),
+    (["--algo", "bc", "--env", "hopper", "--workers", "0"], "--workers must be at least 1"),
+    (["--algo", "bc", "--env", "hopper", "--steps", "-5"], "--steps must be a positive number"),
+    (["--algo", "bc"], "give --algo and --env"),
+])
+def test_bad_input_exits_2_and_creates_nothing(tiny_root, tmp_path, args, fragment):
+    out = tmp_path / "never"
+    assert_user_error(run_bench("run", *args, "--out", str(out), data_root=tiny_root), fragment)
+    assert not out.exists()
+
+
+def test_unwritable_out_dir(tiny_root, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert_user_error(run_bench("run", "--algo", "bc", "--env", "hopper", "--out", str(blocker / "sub"),
+                                data_root=tiny_root), "not writable")
+    assert blocker.read_text() == "x"
+
+
+def test_same_spec_same_result(tiny_root, use_root, tmp_path):
+    use_root(tiny_root)
+    spec = make_spec("bc", "hopper", "normal", 1, "smoke")
+    for name in ("a", "b"):
+        assert run_sweep([spec], tmp_path / name, workers=1) == 0
+    ra, rb = (json.loads((tmp_path / n / "runs" / spec.run_id / "result.json").read_text()) for n in "ab")
+    ra.pop("wall_s"), rb.pop("wall_s")
+    assert ra == rb
+    ma, mb = ((tmp_path / n / "runs" / spec.run_id / "metrics.csv").read_text() for n in "ab")
+    assert ma == mb
