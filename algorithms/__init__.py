@@ -3,9 +3,11 @@ from __future__ import annotations
 
 from algorithms.base import Algorithm
 from algorithms.bc import BC
+from algorithms.gail import GAIL
+from algorithms.ppo_true_reward import PPO_TRUE_REWARD
 from benchmark.errors import unknown
 
-ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC]}
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, PPO_TRUE_REWARD]}
 
 
 def get_algorithm(name: str) -> Algorithm:

@@ -28,6 +28,16 @@ class Algorithm:
     overrides: tuple[tuple[str, Any], ...] = ()  # variant settings on top of the file
 
     def config(self, env: str) -> dict[str, Any]:
-        """The resolved settings for `env`: defaults, then the env's overrides, then the variant's."""
-        raw = yaml.safe_load((CONFIG_DIR / self.config_file).read_text())
-        return {**raw["default"], **(raw.get(env) or {}), **dict(self.overrides)}
+        """The resolved settings for `env`: defaults, then the env's overrides, then the variant's.
+
+        Online methods also get the shared PPO settings for `env` under the key `ppo`.
+        """
+        config = _env_settings(self.config_file, env)
+        if not self.offline:
+            config["ppo"] = _env_settings("ppo.yaml", env)
+        return {**config, **dict(self.overrides)}
+
+
+def _env_settings(file: str, env: str) -> dict[str, Any]:
+    raw = yaml.safe_load((CONFIG_DIR / file).read_text())
+    return {**raw["default"], **(raw.get(env) or {})}

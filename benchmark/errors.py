@@ -8,3 +8,7 @@ class UserError(Exception):
 def unknown(kind: str, name: str, choices) -> UserError:
     """The standard error for a name that is not registered, listing the valid choices."""
     return UserError(f"unknown {kind} {name!r}; valid choices: {', '.join(sorted(choices))}")
+
+
+class NonFiniteError(RuntimeError):
+    """A loss, reward, diagnostic or return became NaN or infinite: the run is recorded as failed."""

@@ -22,6 +22,7 @@ import torch
 
 from algorithms import get_algorithm
 from benchmark.atomic import publish_dir, write_json
+from benchmark.errors import NonFiniteError
 from benchmark.evaluation import evaluate
 from benchmark.spec import RunSpec
 from benchmark.tasks import get_task
@@ -30,10 +31,6 @@ from datasets.prepare import noisy_demonstrations
 
 EVAL_SEED = 1_000_000  # learning-curve episodes start from reset(seed=EVAL_SEED + 1000*seed + k)
 FINAL_EVAL_SEED = 2_000_000  # final-result episodes, disjoint from the curve's
-
-
-class NonFiniteError(RuntimeError):
-    """A loss, diagnostic or return became NaN or infinite: the run is recorded as failed."""
 
 
 class RunContext:

@@ -1,0 +1,131 @@
+"""The one reward-learning loop: SB3 PPO collects a rollout, the reward model relabels it, learns
+from it, and PPO updates on the relabelled rollout. No copy of PPO; no per-method loop.
+
+Order per rollout (DIDA Algorithm 1, lines 6-21): rewards from the current reward model for the
+whole rollout in one batched call; SB3's bootstrap on truncation re-applied with the learned
+reward (terminations are not bootstrapped); returns and advantages recomputed; then the reward
+model's update; then PPO's own update on the relabelled buffer.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from torch import nn
+
+from algorithms.core.recorder import TransitionRecorder
+from benchmark.errors import NonFiniteError
+from algorithms.core.reward_model import RewardModel
+
+ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
+PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
+            "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
+
+
+class ReturnScaler:
+    """Divide rewards by the running std of the discounted return (VecNormalize's reward rule)."""
+
+    def __init__(self, n_envs: int, gamma: float):
+        self.stats = RunningMeanStd(shape=())
+        self.ret = np.zeros(n_envs)
+        self.gamma = gamma
+
+    def __call__(self, rewards: np.ndarray, dones: np.ndarray) -> np.ndarray:
+        """rewards, dones: (n_steps, n_envs), in time order."""
+        returns = np.empty_like(rewards)
+        for t in range(len(rewards)):
+            self.ret = self.ret * self.gamma + rewards[t]
+            returns[t] = self.ret
+            self.ret[dones[t]] = 0.0
+        self.stats.update(returns.reshape(-1))
+        return rewards / np.sqrt(self.stats.var + 1e-8)
+
+
+def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None) -> PPO:
+    """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO)."""
+    policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
+                     "activation_fn": ACTIVATIONS[ppo_cfg["activation"]]}
+    return PPO("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+               tensorboard_log=tensorboard_log, **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
+
+
+def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecNormalize]:
+    venv = DummyVecEnv([task.make_env for _ in range(n_envs)])
+    venv.seed(seed)
+    recorder = TransitionRecorder(venv)
+    return recorder, VecNormalize(recorder, norm_obs=True, norm_reward=False, clip_obs=10.0)
+
+
+class RewardLearningCallback(BaseCallback):
+    """Relabels each rollout with the reward model, updates it, and samples the learning curve."""
+
+    def __init__(self, reward_model: RewardModel, recorder: TransitionRecorder, norm: VecNormalize,
+                 budget: int, eval_points: list[int], on_eval: Callable[[int, dict], None],
+                 scaler: ReturnScaler | None):
+        super().__init__()
+        self.reward_model, self.recorder, self.norm = reward_model, recorder, norm
+        self.budget, self.scaler, self.on_eval = budget, scaler, on_eval
+        self.pending = sorted(eval_points)
+        self.diagnostics: dict[str, float] = {}
+
+    def evaluate_due(self, final: bool = False) -> None:
+        """Sample the curve at every point reached; called once PPO has updated on those steps."""
+        while self.pending and (final or self.num_timesteps >= self.pending[0]):
+            self.pending.pop(0)
+            self.on_eval(self.num_timesteps, dict(self.diagnostics))
+
+    def _on_rollout_start(self) -> None:  # SB3 calls this after the previous PPO update
+        self.evaluate_due()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        rollout = self.recorder.rollout()
+        self.recorder.clear()
+        n_steps, n_envs = rollout["dones"].shape
+        flat = {k: v.reshape(n_steps * n_envs, *v.shape[2:]) for k, v in rollout.items()}
+        learned = np.asarray(self.reward_model.rewards(flat), dtype=np.float64).reshape(n_steps, n_envs)
+        if not np.isfinite(learned).all():
+            raise NonFiniteError(f"non-finite learned reward at env step {self.num_timesteps}")
+        rewards = self.scaler(learned, rollout["dones"]) if self.scaler else learned.copy()
+        policy = self.model.policy
+        if rollout["truncated"].any():  # bootstrap on truncation only, as SB3 does for true rewards
+            final = self.norm.normalize_obs(rollout["next_observations"][rollout["truncated"]])
+            with torch.no_grad():
+                values = policy.predict_values(obs_as_tensor(final, policy.device)).numpy().ravel()
+            rewards[rollout["truncated"]] += self.model.gamma * values
+        buffer = self.model.rollout_buffer
+        buffer.rewards[:] = rewards.astype(np.float32)
+        with torch.no_grad():
+            last_values = policy.predict_values(obs_as_tensor(self.model._last_obs, policy.device))
+        buffer.compute_returns_and_advantage(last_values=last_values, dones=self.model._last_episode_starts)
+        update = self.reward_model.update(flat, progress=min(1.0, self.num_timesteps / self.budget))
+        self.diagnostics = {**update, "learned_reward_mean": float(learned.mean()),
+                            **self.recorder.pop_episode_stats()}
+
+
+def train_with_reward_model(ctx, reward_model: RewardModel) -> None:
+    """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way."""
+    cfg = ctx.config["ppo"]
+    recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.spec.seed)
+    model = make_ppo(norm, cfg, ctx.spec.seed)
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        return model.predict(norm.normalize_obs(obs), deterministic=True)[0]
+
+    def on_eval(env_steps: int, diagnostics: dict) -> None:
+        ctx.evaluate(act, env_steps=env_steps, **diagnostics)
+
+    scaler = ReturnScaler(cfg["n_envs"], cfg["gamma"]) if cfg["normalize_reward"] else None
+    callback = RewardLearningCallback(reward_model, recorder, norm, ctx.budget, ctx.spec.eval_points(),
+                                      on_eval, scaler)
+    model.learn(total_timesteps=ctx.budget, callback=callback)
+    callback.evaluate_due(final=True)
+    ctx.finish(act)

@@ -1,0 +1,33 @@
+"""The CI smoke sweep: every registered algorithm x both paper envs x six noises x 1 seed, on the
+shipped experts' demonstrations, through the real CLI."""
+import json
+
+import pandas as pd
+
+from algorithms import ALGORITHMS
+from benchmark.paths import data_root
+from benchmark.tasks import get_task
+from datasets.noise import PAPER_NOISES
+from tests.conftest import run_bench
+
+
+def test_shipped_experts_meet_the_paper():
+    for env in ("hopper", "swimmer"):
+        meta = json.loads((data_root() / "experts" / env / "expert.json").read_text())
+        task = get_task(env)
+        assert meta["evaluation"]["episodes"] == 100
+        assert meta["evaluation"]["return_mean"] >= task.paper_expert_return
+        assert round(meta["evaluation"]["return_mean"], 1) == task.expert_return
+
+
+def test_smoke_sweep_of_every_algorithm(tmp_path):
+    out = tmp_path / "smoke"
+    proc = run_bench("run", "--algo", "all", "--env", "hopper,swimmer", "--noise", "all", "--seeds", "1",
+                     "--preset", "smoke", "--workers", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    runs = pd.read_csv(out / "runs.csv", keep_default_na=False)
+    expected = {(a, e, n) for a in ALGORITHMS for e in ("hopper", "swimmer") for n in PAPER_NOISES}
+    assert set(zip(runs.algo, runs.env, runs.noise)) == expected and len(runs) == len(expected)
+    assert set(runs.status) == {"ok"} and runs.run_id.is_unique
+    assert runs.return_mean.astype(float).notna().all()
+    assert runs.normalized_return.astype(float).notna().all()
