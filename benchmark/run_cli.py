@@ -21,6 +21,38 @@ def add_run_parser(sub) -> None:
     r.add_argument("--backend", default="local")
     r.add_argument("--out", type=Path, help="store folder (default results/<suite or sweep>-<preset>)")
 
+    p = sub.add_parser("perf", help="training throughput of algorithms vs bare SB3 PPO, in one process")
+    p.add_argument("--algo", required=True, help="names, comma-separated, or all")
+    p.add_argument("--env", default="hopper")
+    p.add_argument("--steps", type=int, default=20480, help="env steps per measurement (default 20480)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def cmd_perf(args) -> int:
+    import json
+
+    from algorithms import ALGORITHMS
+    from benchmark.perf import machine, measure
+    from benchmark.sweep import expand
+    from benchmark.tasks import get_task
+
+    get_task(args.env)
+    algos = list(expand(args.algo, tuple(ALGORITHMS), "algorithm", ALGORITHMS))
+    if args.steps < 1:
+        raise UserError(f"--steps must be a positive number, got {args.steps}")
+    offline = [a for a in algos if ALGORITHMS[a].offline]
+    if offline:
+        raise UserError(f"bench perf compares env-step throughput; {', '.join(offline)} is offline "
+                        "(it takes no env steps)")
+    result = measure(algos, args.env, args.steps)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    print(f"bench perf: {args.env}, {args.steps} env steps each; {machine()}")
+    for name, row in result.items():
+        print(f"  {name:<20} {row['steps_per_s']:>9.0f} env steps/s   {row['ratio_to_ppo']:.2f}x bare PPO")
+    return 0
+
 
 def cmd_run(args) -> int:
     from benchmark.presets import get_preset
@@ -42,4 +74,4 @@ def cmd_run(args) -> int:
     return run_sweep(specs, out.resolve(), args.workers, args.backend)
 
 
-RUN_COMMANDS = {"run": cmd_run}
+RUN_COMMANDS = {"run": cmd_run, "perf": cmd_perf}

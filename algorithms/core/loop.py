@@ -2,8 +2,8 @@
 from it, and PPO updates on the relabelled rollout. No copy of PPO; no per-method loop.
 
 Order per rollout (DIDA Algorithm 1, lines 6-21): rewards from the current reward model for the
-whole rollout in one batched call; SB3's bootstrap on truncation re-applied with the learned
-reward (terminations are not bootstrapped); returns and advantages recomputed; then the reward
+whole rollout in one batched call; SB3's bootstrap on truncation kept (terminations are not
+bootstrapped); returns and advantages recomputed; then the reward
 model's update; then PPO's own update on the relabelled buffer.
 """
 from __future__ import annotations
@@ -94,15 +94,13 @@ class RewardLearningCallback(BaseCallback):
         learned = np.asarray(self.reward_model.rewards(flat), dtype=np.float64).reshape(n_steps, n_envs)
         if not np.isfinite(learned).all():
             raise NonFiniteError(f"non-finite learned reward at env step {self.num_timesteps}")
-        rewards = self.scaler(learned, rollout["dones"]) if self.scaler else learned.copy()
-        policy = self.model.policy
-        if rollout["truncated"].any():  # bootstrap on truncation only, as SB3 does for true rewards
-            final = self.norm.normalize_obs(rollout["next_observations"][rollout["truncated"]])
-            with torch.no_grad():
-                values = policy.predict_values(obs_as_tensor(final, policy.device)).numpy().ravel()
-            rewards[rollout["truncated"]] += self.model.gamma * values
+        rewards = self.scaler(learned, rollout["dones"]) if self.scaler else learned
+        # SB3 stored true reward + gamma * V(final state) at truncated steps (computed with the
+        # observation statistics of that moment); keep its bootstrap term, swap the reward.
         buffer = self.model.rollout_buffer
-        buffer.rewards[:] = rewards.astype(np.float32)
+        truncated = rollout["truncated"]
+        buffer.rewards[:] = np.where(truncated, buffer.rewards + (rewards - rollout["true_rewards"]), rewards)
+        policy = self.model.policy
         with torch.no_grad():
             last_values = policy.predict_values(obs_as_tensor(self.model._last_obs, policy.device))
         buffer.compute_returns_and_advantage(last_values=last_values, dones=self.model._last_episode_starts)

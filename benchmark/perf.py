@@ -1,0 +1,84 @@
+"""`bench perf`: training throughput side by side in one process, as ratios to bare SB3 PPO.
+
+Rows: raw env steps/s with random actions; bare SB3 PPO with the project's PPO settings for the
+env (same VecNormalize, no callback); then each algorithm's own training, with evaluation
+excluded (the harness's evaluation costs the same for every method).
+"""
+from __future__ import annotations
+
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from algorithms import get_algorithm
+from algorithms.base import _env_settings
+from benchmark.runner import RunContext, seed_everything
+from benchmark.spec import make_spec
+from benchmark.tasks import get_task
+
+
+class _TimingContext(RunContext):
+    """A RunContext whose evaluations are skipped, so only training is timed."""
+
+    def evaluate(self, act, env_steps: int = 0, updates: int = 0, **diagnostics):
+        return {}
+
+    def finish(self, act) -> None:
+        self.final = {}
+
+
+def raw_env_steps_per_s(env: str, steps: int) -> float:
+    gym_env = get_task(env).make_env()
+    gym_env.reset(seed=0)
+    gym_env.action_space.seed(0)
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = gym_env.step(gym_env.action_space.sample())
+        if terminated or truncated:
+            gym_env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def bare_ppo_steps_per_s(env: str, steps: int) -> float:
+    from algorithms.core.loop import make_ppo, make_vec_env
+
+    cfg = _env_settings("ppo.yaml", env)
+    _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
+    model = make_ppo(norm, cfg, seed=0)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return model.num_timesteps / (time.perf_counter() - start)
+
+
+def algorithm_steps_per_s(algo: str, env: str, steps: int) -> float:
+    """Budget units (env steps, or updates for offline methods) per second of training."""
+    spec = make_spec(algo, env, "none", 0, "smoke", steps=steps)
+    with tempfile.TemporaryDirectory() as folder:
+        seed_everything(0)
+        ctx = _TimingContext(spec, Path(folder))
+        start = time.perf_counter()
+        get_algorithm(algo).train(ctx)
+        elapsed = time.perf_counter() - start
+        ctx.close()
+    return steps / elapsed
+
+
+def measure(algos: list[str], env: str, steps: int) -> dict[str, dict[str, float]]:
+    torch.set_num_threads(1)
+    np.random.seed(0)
+    out = {"env_random_actions": {"steps_per_s": raw_env_steps_per_s(env, steps)}}
+    ppo = bare_ppo_steps_per_s(env, steps)
+    out["sb3_ppo"] = {"steps_per_s": ppo}
+    for algo in algos:
+        out[algo] = {"steps_per_s": algorithm_steps_per_s(algo, env, steps)}
+    for row in out.values():
+        row["ratio_to_ppo"] = row["steps_per_s"] / ppo
+    return out
+
+
+def machine() -> str:
+    return f"{platform.processor() or platform.machine()}, {platform.system()}, torch {torch.__version__}, 1 thread"

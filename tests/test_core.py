@@ -1,0 +1,78 @@
+"""The reward-learning core: exact agreement with bare SB3 PPO on the true reward, the reward form,
+and the GAIL discriminator's labels."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from algorithms.base import _env_settings
+from algorithms.core.adversarial import discriminator_loss, reward_from_logits
+from algorithms.core.loop import RewardLearningCallback, make_ppo, make_vec_env
+from algorithms.core.reward_model import TrueReward
+from algorithms.gail import GailRewardModel
+from benchmark.tasks import get_task
+
+
+def _short_hopper():
+    """Hopper with a 30-step horizon: a random policy's episodes end by both termination and truncation."""
+    return replace(get_task("hopper"), max_episode_steps=30)
+
+
+def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
+    """Relabelling with the true reward (truncation bootstrap re-applied) must reproduce SB3 exactly."""
+    torch.set_num_threads(1)
+    cfg = {**_env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
+    task = _short_hopper()
+    _, bare_env = make_vec_env(task, 1, seed=3)
+    bare = make_ppo(bare_env, cfg, seed=3)
+    bare.learn(512)
+    recorder, norm = make_vec_env(task, 1, seed=3)
+    looped = make_ppo(norm, cfg, seed=3)
+    callback = RewardLearningCallback(TrueReward(), recorder, norm, 512, [], lambda *a: None, scaler=None)
+    looped.learn(512, callback=callback)
+    for (k, a), (_, b) in zip(bare.policy.state_dict().items(), looped.policy.state_dict().items()):
+        torch.testing.assert_close(a, b, rtol=0, atol=0, msg=k)
+    np.testing.assert_array_equal(bare.rollout_buffer.returns, looped.rollout_buffer.returns)
+
+
+def test_rollout_has_both_kinds_of_episode_end():
+    recorder, norm = make_vec_env(_short_hopper(), 1, seed=0)
+    norm.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        norm.step(rng.uniform(-1, 1, size=(1, 3)))
+    roll = recorder.rollout()
+    ends = roll["dones"].ravel()
+    truncated = roll["truncated"].ravel()
+    assert truncated.any() and (ends & ~truncated).any()
+    # the recorded next state at an end is the real final state, not the reset state
+    last = np.flatnonzero(ends)[0]
+    assert not np.allclose(roll["next_observations"][last], roll["observations"][last + 1])
+
+
+def test_reward_form_is_minus_log_one_minus_d():
+    logits = torch.tensor([-30.0, -2.0, 0.0, 2.0, 30.0])
+    d = torch.sigmoid(logits.double())[:4]  # at 30, 1 - d underflows in double: use the identity
+    torch.testing.assert_close(reward_from_logits(logits[:4]).double(), -torch.log1p(-d), rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(reward_from_logits(logits).double(), torch.log1p(torch.exp(logits.double())),
+                               rtol=1e-6, atol=1e-6)
+    assert (reward_from_logits(logits) > 0).all()  # staying alive is rewarded
+
+
+def test_discriminator_labels_expert_one_imitator_zero():
+    big = torch.full((4,), 20.0)
+    assert discriminator_loss(big, -big) < 1e-6  # expert scored 1, imitator 0: perfect
+    assert discriminator_loss(-big, big) > 10  # swapped labels: terrible
+
+
+def test_gail_discriminator_learns_to_separate_and_rewards_the_expert():
+    rng = np.random.default_rng(0)
+    expert = {"observations": rng.normal(1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
+    imitator = {"observations": rng.normal(-1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
+    cfg = {"hidden": [32, 32], "learning_rate": 1e-3, "updates_per_round": 50, "batch_size": 128}
+    model = GailRewardModel(expert, cfg, seed=0)
+    stats = model.update(imitator, progress=0.0)
+    stats = model.update(imitator, progress=0.1)
+    assert stats["disc_acc_expert"] > 0.95 and stats["disc_acc_imitator"] > 0.95
+    assert model.rewards(expert).mean() > 5 * model.rewards(imitator).mean()
