@@ -2,7 +2,8 @@
 
 Rows: raw env steps/s with random actions; bare SB3 PPO with the project's PPO settings for the
 env (same VecNormalize, no callback); then each algorithm's own training, with evaluation
-excluded (the harness's evaluation costs the same for every method).
+excluded (the harness's evaluation costs the same for every method). Construction of the env
+and the learner is timed for PPO and the algorithms alike; loading the demonstrations is not.
 """
 from __future__ import annotations
 
@@ -47,9 +48,9 @@ def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     from algorithms.core.loop import make_ppo, make_vec_env
 
     cfg = _env_settings("ppo.yaml", env)
+    start = time.perf_counter()  # construction counted, as it is for the algorithms
     _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
     model = make_ppo(norm, cfg, seed=0)
-    start = time.perf_counter()
     model.learn(total_timesteps=steps)
     return model.num_timesteps / (time.perf_counter() - start)
 

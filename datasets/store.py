@@ -119,10 +119,12 @@ def write_minari(demos: Demonstrations, dataset_id: str, root: Path | None = Non
 
 
 def _resolve(source: str) -> Path:
-    """A dataset id (ours, then the user's Minari root) or a path to a dataset folder."""
+    """A dataset id (ours, then the user's Minari root), a dataset folder, or its data/*.hdf5 file."""
     path = Path(source).expanduser()
     if path.is_dir():
         return path
+    if path.is_file() and path.suffix == ".hdf5" and path.parent.name == "data":
+        return path.parent.parent  # a Minari dataset's own data file
     candidates = [minari_root() / source]
     user_root = os.environ.get("MINARI_DATASETS_PATH", str(Path.home() / ".minari" / "datasets"))
     candidates.append(Path(user_root) / source)
