@@ -3,11 +3,13 @@ from __future__ import annotations
 
 from algorithms.base import Algorithm
 from algorithms.bc import BC
+from algorithms.dida import DIDA_VARIANTS
 from algorithms.gail import GAIL
 from algorithms.ppo_true_reward import PPO_TRUE_REWARD
+from algorithms.tpil import TPIL_VARIANTS
 from benchmark.errors import unknown
 
-ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, PPO_TRUE_REWARD]}
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, *DIDA_VARIANTS, *TPIL_VARIANTS, PPO_TRUE_REWARD]}
 
 
 def get_algorithm(name: str) -> Algorithm:
