@@ -11,6 +11,8 @@ from benchmark.errors import unknown
 
 ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, *DIDA_VARIANTS, *TPIL_VARIANTS, PPO_TRUE_REWARD]}
 
+METHODS = tuple(name for name, a in ALGORITHMS.items() if a.kind == "method")  # what `--algo all` runs
+
 
 def get_algorithm(name: str) -> Algorithm:
     if name not in ALGORITHMS:

@@ -26,6 +26,7 @@ class Algorithm:
     offline: bool  # budget in gradient updates (True) or env steps (False)
     config_file: str  # YAML in algorithms/configs: `default:` plus per-env overrides
     overrides: tuple[tuple[str, Any], ...] = ()  # variant settings on top of the file
+    kind: str = "method"  # "method" (in `--algo all`), "variant" (an ablation) or "sanity" (not imitation)
 
     def config(self, env: str) -> dict[str, Any]:
         """The resolved settings for `env`: defaults, then the env's overrides, then the variant's.

@@ -11,11 +11,11 @@ DIDA = Algorithm("dida", "DIDA: encoder + policy and noise discriminators, shuff
 DIDA_VARIANTS = [
     DIDA,
     Algorithm("dida-no-sar", "DIDA ablation: fixed alpha 0.5, no SAR (and so no DAS, which needs it)",
-              train, False, "dida.yaml", (("sar", False), ("das", False))),
+              train, False, "dida.yaml", (("sar", False), ("das", False)), kind="variant"),
     Algorithm("dida-no-das", "DIDA ablation: SAR kept, imitator rows drawn uniformly (no DAS)",
-              train, False, "dida.yaml", (("das", False),)),
+              train, False, "dida.yaml", (("das", False),), kind="variant"),
     Algorithm("dida-p1of3", "DIDA ablation: SAR with p = 1/3", train, False, "dida.yaml",
-              (("sar_p", 1 / 3),)),
+              (("sar_p", 1 / 3),), kind="variant"),
     Algorithm("dida-p1of2", "DIDA ablation: SAR with p = 1/2", train, False, "dida.yaml",
-              (("sar_p", 1 / 2),)),
+              (("sar_p", 1 / 2),), kind="variant"),
 ]

@@ -15,4 +15,4 @@ def train(ctx) -> None:
 
 
 PPO_TRUE_REWARD = Algorithm("ppo", "PPO on the true env reward through the same loop (sanity check, not imitation)",
-                            train, offline=False, config_file="ppo_true_reward.yaml")
+                            train, offline=False, config_file="ppo_true_reward.yaml", kind="sanity")

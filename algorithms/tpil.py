@@ -7,5 +7,5 @@ TPIL_VARIANTS = [
     Algorithm("tpil", "TPIL: encoder + domain confusion, fixed mix, random-policy anchor in the noisy domain",
               train, offline=False, config_file="tpil.yaml"),
     Algorithm("tpil-shuffle", "TPIL ablation: anchor-buffer-shuffle instead of random",
-              train, False, "tpil.yaml", (("anchor", "shuffle"),)),
+              train, False, "tpil.yaml", (("anchor", "shuffle"),), kind="variant"),
 ]

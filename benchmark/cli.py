@@ -35,7 +35,8 @@ def cmd_list(args) -> int:
     section("noise types", [(n.name, n.description + ("" if n.in_paper else " [beyond paper]"))
                             for n in NOISES.values()])
     section("anchor buffers", list(ANCHORS.items()))
-    section("algorithms", [(a.name, a.description) for a in ALGORITHMS.values()])
+    section("algorithms (`--algo all` runs the methods)",
+            [(a.name, f"[{a.kind}] {a.description}") for a in ALGORITHMS.values()])
     section("presets", [(p.name, p.summary()) for p in PRESETS.values()])
     section("suites", [(s.name, s.summary()) for s in suites().values()])
     return 0

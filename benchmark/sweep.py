@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from algorithms import ALGORITHMS
+from algorithms import ALGORITHMS, METHODS
 from benchmark.errors import UserError, unknown
 from benchmark.executors import BACKENDS
 from benchmark.spec import RunSpec, make_spec
@@ -41,7 +41,7 @@ def expand(value: str | tuple[str, ...], every: tuple[str, ...], kind: str, regi
 def make_grid(algos, envs, noises, seeds: int) -> Grid:
     if seeds < 1:
         raise UserError(f"--seeds must be at least 1, got {seeds}")
-    return Grid(expand(algos, tuple(ALGORITHMS), "algorithm", ALGORITHMS),
+    return Grid(expand(algos, METHODS, "algorithm", ALGORITHMS),
                 expand(envs, tuple(tasks()), "env", tasks()),
                 expand(noises, PAPER_NOISES, "noise", None), seeds)
 

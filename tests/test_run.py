@@ -31,7 +31,8 @@ def test_run_id_is_a_hash_of_the_resolved_spec(tiny_root, use_root):
                 make_spec("bc", "hopper", "shuffle", 0, "smoke", steps=300).run_id}) == 5
     assert make_spec("bc", "hopper", "gaussian:sigma=0.1", 0, "smoke").run_id == \
         make_spec("bc", "hopper", "gaussian", 0, "smoke").run_id
-    assert a.budget == 200 and a.budget_unit == "updates" and a.eval_points() == [100, 200]
+    assert a.budget == 200 and a.budget_unit == "updates" and a.eval_points() == [200]
+    assert make_spec("bc", "hopper", "none", 0, "quick").eval_points()[:2] == [1667, 3333]
 
 
 def test_normalised_score():
@@ -55,7 +56,7 @@ def test_sweep_store_and_resume(tiny_root, tmp_path):
         config = json.loads((folder / "config.json").read_text())
         assert config["run_id"] == run_id and "torch" in config["versions"] and config["git_commit"]
         metrics = pd.read_csv(folder / "metrics.csv")
-        assert list(metrics.updates) == [100, 200] and "bc_loss" in metrics
+        assert list(metrics.updates) == [200] and "bc_loss" in metrics
         result = json.loads((folder / "result.json").read_text())
         assert result["best_return"] == metrics.return_mean.max()
         assert any((folder / "tb").iterdir()) and (folder / "log.txt").read_text()
@@ -147,3 +148,14 @@ def test_same_spec_same_result(tiny_root, use_root, tmp_path):
     assert ra == rb
     ma, mb = ((tmp_path / n / "runs" / spec.run_id / "metrics.csv").read_text() for n in "ab")
     assert ma == mb
+
+
+def test_every_suite_names_registered_things():
+    from algorithms import ALGORITHMS
+    from benchmark.suites import suites
+    from benchmark.sweep import make_grid
+
+    assert {"table1", "ablation-components", "ablation-anchor", "ablation-p", "gail-gaussian-scale"} <= set(suites())
+    for suite in suites().values():
+        grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds)
+        assert set(grid.algos) <= set(ALGORITHMS)

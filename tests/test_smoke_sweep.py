@@ -1,10 +1,12 @@
-"""The CI smoke sweep: every registered algorithm x both paper envs x six noises x 1 seed, on the
-shipped experts' demonstrations, through the real CLI."""
+"""The CI smoke sweep on the shipped experts' demonstrations, through the real CLI: every method
+and the PPO sanity check x both paper envs x six noises x 1 seed, and every ablation variant on
+one cell (the variants share their method's code and differ in settings only; the full cross
+would triple CI time for no extra code covered)."""
 import json
 
 import pandas as pd
 
-from algorithms import ALGORITHMS
+from algorithms import ALGORITHMS, METHODS
 from benchmark.paths import data_root
 from benchmark.tasks import get_task
 from datasets.noise import PAPER_NOISES
@@ -22,11 +24,18 @@ def test_shipped_experts_meet_the_paper():
 
 def test_smoke_sweep_of_every_algorithm(tmp_path):
     out = tmp_path / "smoke"
-    proc = run_bench("run", "--algo", "all", "--env", "hopper,swimmer", "--noise", "all", "--seeds", "1",
-                     "--preset", "smoke", "--workers", "2", "--out", str(out))
+    full = [a for a, alg in ALGORITHMS.items() if alg.kind != "variant"]
+    variants = [a for a, alg in ALGORITHMS.items() if alg.kind == "variant"]
+    assert set(METHODS) < set(full)
+    proc = run_bench("run", "--algo", ",".join(full), "--env", "hopper,swimmer", "--noise", "all",
+                     "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    proc = run_bench("run", "--algo", ",".join(variants), "--env", "hopper", "--noise", "shuffle",
+                     "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     runs = pd.read_csv(out / "runs.csv", keep_default_na=False)
-    expected = {(a, e, n) for a in ALGORITHMS for e in ("hopper", "swimmer") for n in PAPER_NOISES}
+    expected = {(a, e, n) for a in full for e in ("hopper", "swimmer") for n in PAPER_NOISES}
+    expected |= {(a, "hopper", "shuffle") for a in variants}
     assert set(zip(runs.algo, runs.env, runs.noise)) == expected and len(runs) == len(expected)
     assert set(runs.status) == {"ok"} and runs.run_id.is_unique
     assert runs.return_mean.astype(float).notna().all()

@@ -75,9 +75,11 @@ class RewardLearningCallback(BaseCallback):
         self.diagnostics: dict[str, float] = {}
 
     def evaluate_due(self, final: bool = False) -> None:
-        """Sample the curve at every point reached; called once PPO has updated on those steps."""
-        while self.pending and (final or self.num_timesteps >= self.pending[0]):
-            self.pending.pop(0)
+        """Sample the curve once PPO has updated on the steps of every point reached (one
+        evaluation even when several points fall inside one rollout)."""
+        due = [p for p in self.pending if final or self.num_timesteps >= p]
+        if due:
+            self.pending = self.pending[len(due):]
             self.on_eval(self.num_timesteps, dict(self.diagnostics))
 
     def _on_rollout_start(self) -> None:  # SB3 calls this after the previous PPO update

@@ -4,11 +4,11 @@
 # the learning curve; final_eval_episodes for the reported result.
 smoke:
   description: "seconds per run; CI checks that every algorithm runs end to end"
-  env_steps: 4096
+  env_steps: 2048
   offline_updates: 200
-  evaluations: 2
-  eval_episodes: 2
-  final_eval_episodes: 3
+  evaluations: 1
+  eval_episodes: 1
+  final_eval_episodes: 2
 quick:
   description: "minutes per run on one core; visible learning"
   env_steps: 300000

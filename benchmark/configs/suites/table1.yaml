@@ -1,5 +1,7 @@
-description: "the paper's Table 1: both paper envs x six noises x every algorithm x 3 seeds"
-algos: all
+description: "the paper's Table 1: both paper envs x six noises x its six methods x 3 seeds"
+# SAIL and GWIL join when they are implemented (issue 7); until then the suite runs the four
+# methods the harness has.
+algos: [dida, tpil, gail, bc]
 envs: [hopper, swimmer]
 noises: [none, shuffle, doubly-stochastic, normal, gaussian, combined]
 seeds: 3
