@@ -111,8 +111,8 @@ class DomainAdversarialRewardModel:
 
         if self.snapshot_dir is not None and self.round in cfg["snapshot_rounds"]:
             self._snapshot(z_i, z_e, z_a, p_noisy, p_das, chosen)
-        return {"p_acc": p_acc, "alpha": alpha, "lambda": lam, "noise_disc_loss": float(noise_loss),
-                "policy_disc_loss": float(policy_loss), "policy_disc_acc_expert": accuracy(e_logits, 1),
+        return {"p_acc": p_acc, "alpha": alpha, "lambda": lam, "noise_disc_loss": noise_loss.item(),
+                "policy_disc_loss": policy_loss.item(), "policy_disc_acc_expert": accuracy(e_logits, 1),
                 "policy_disc_acc_mix": accuracy(mix_logits, 0),
                 "imitator_p_noisy_mean": float(p_noisy.mean())}
 

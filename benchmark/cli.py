@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -43,27 +44,25 @@ def cmd_list(args) -> int:
 
 
 def cmd_expert(args) -> int:
-    from datasets.expert import train_expert
+    from datasets.expert import load_expert, train_expert
     from datasets.store import DEMO_EPISODES, collect, default_dataset_id, minari_root, write_minari
 
     folder = train_expert(args.env, steps=args.steps, seed=args.seed, force=args.force,
                           progress=not args.quiet)
-    import json
-    evaluation = json.loads((folder / "expert.json").read_text())["evaluation"]
+    evaluation = load_expert(args.env).meta["evaluation"]
     print(f"expert for {args.env}: {evaluation['return_mean']:.1f} +- {evaluation['return_std']:.1f} "
           f"over {evaluation['episodes']} episodes; stored in {folder}")
     dataset = minari_root() / default_dataset_id(args.env)
     if dataset.exists():
-        import shutil
         shutil.rmtree(dataset)  # the old demonstrations came from the replaced expert
     print(f"demonstrations: {write_minari(collect(args.env, DEMO_EPISODES), default_dataset_id(args.env))}")
     return 0
 
 
 def cmd_data(args) -> int:
+    from benchmark.paths import data_root
     from datasets.prepare import noisy_demonstrations
-    from datasets.store import write_minari
-    from datasets.store import data_root
+    from datasets.store import default_dataset_id, minari_root, write_minari
 
     if args.format == "npz" and args.out is None:
         raise UserError("--format npz needs --out FILE")
@@ -75,7 +74,6 @@ def cmd_data(args) -> int:
         print(args.out)
         return 0
     if demos.meta["noise"] == "none" and args.source is None and args.episodes is None:
-        from datasets.store import default_dataset_id, minari_root
         print(minari_root() / default_dataset_id(args.env))
         return 0
     tag = re.sub(r"[^A-Za-z0-9-]+", "-", demos.meta["noise"].replace(".", "p"))  # Minari ids: [\w-]

@@ -52,7 +52,7 @@ def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
     model = make_ppo(norm, cfg, seed=0)
     model.learn(total_timesteps=steps)
-    return model.num_timesteps / (time.perf_counter() - start)
+    return steps / (time.perf_counter() - start)
 
 
 def algorithm_steps_per_s(algo: str, env: str, steps: int) -> float:
@@ -68,17 +68,25 @@ def algorithm_steps_per_s(algo: str, env: str, steps: int) -> float:
     return steps / elapsed
 
 
-def measure(algos: list[str], env: str, steps: int) -> dict[str, dict[str, float]]:
+def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[str, dict[str, float]]:
+    """Median over `repeats` interleaved rounds (after a warm-up), so drift and warm-up effects hit
+    every row alike; ratios are taken to bare PPO's median."""
     torch.set_num_threads(1)
     np.random.seed(0)
-    out = {"env_random_actions": {"steps_per_s": raw_env_steps_per_s(env, steps)}}
-    ppo = bare_ppo_steps_per_s(env, steps)
-    out["sb3_ppo"] = {"steps_per_s": ppo}
-    for algo in algos:
-        out[algo] = {"steps_per_s": algorithm_steps_per_s(algo, env, steps)}
-    for row in out.values():
-        row["ratio_to_ppo"] = row["steps_per_s"] / ppo
-    return out
+    ppo_cfg = _env_settings("ppo.yaml", env)
+    rollout = ppo_cfg["n_steps"] * ppo_cfg["n_envs"]
+    steps = -(-steps // rollout) * rollout  # PPO learns in whole rollouts: time whole rollouts
+    bare_ppo_steps_per_s(env, 512)  # warm-up: imports, allocator, MuJoCo model load
+    rows = {"env_random_actions": lambda: raw_env_steps_per_s(env, steps),
+            "sb3_ppo": lambda: bare_ppo_steps_per_s(env, steps),
+            **{algo: (lambda a=algo: algorithm_steps_per_s(a, env, steps)) for algo in algos}}
+    samples: dict[str, list[float]] = {name: [] for name in rows}
+    for _ in range(repeats):
+        for name, fn in rows.items():
+            samples[name].append(fn())
+    ppo = float(np.median(samples["sb3_ppo"]))
+    return {name: {"steps_per_s": float(np.median(v)), "ratio_to_ppo": float(np.median(v)) / ppo,
+                   "samples": [round(x, 1) for x in v]} for name, v in samples.items()}
 
 
 def machine() -> str:

@@ -25,6 +25,7 @@ def add_run_parser(sub) -> None:
     p.add_argument("--algo", required=True, help="names, comma-separated, or all")
     p.add_argument("--env", default="hopper")
     p.add_argument("--steps", type=int, default=20480, help="env steps per measurement (default 20480)")
+    p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median is reported")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -44,11 +45,13 @@ def cmd_perf(args) -> int:
     if offline:
         raise UserError(f"bench perf compares env-step throughput; {', '.join(offline)} is offline "
                         "(it takes no env steps)")
-    result = measure(algos, args.env, args.steps)
+    if args.repeats < 1:
+        raise UserError(f"--repeats must be at least 1, got {args.repeats}")
+    result = measure(algos, args.env, args.steps, args.repeats)
     if args.json:
         print(json.dumps(result))
         return 0
-    print(f"bench perf: {args.env}, {args.steps} env steps each; {machine()}")
+    print(f"bench perf: {args.env}, {args.steps} env steps each, median of {args.repeats}; {machine()}")
     for name, row in result.items():
         print(f"  {name:<20} {row['steps_per_s']:>9.0f} env steps/s   {row['ratio_to_ppo']:.2f}x bare PPO")
     return 0

@@ -9,7 +9,7 @@ hopper:
   max_episode_steps: 1000
   embedding_dim: 10
   paper_expert_return: 1813.6
-  expert_return: null
+  expert_return: 3393.7
   random_return: 16.67
 swimmer:
   gym_id: Swimmer-v5
@@ -17,7 +17,7 @@ swimmer:
   max_episode_steps: 1000
   embedding_dim: 7
   paper_expert_return: 122.8
-  expert_return: null
+  expert_return: 316.1
   random_return: 0.8
 walker2d:
   gym_id: Walker2d-v5
