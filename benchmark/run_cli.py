@@ -28,6 +28,36 @@ def add_run_parser(sub) -> None:
     p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median is reported")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
+    rp = sub.add_parser("report", help="tables, statistics and figures from results folders (never trains)")
+    rp.add_argument("--in", dest="inputs", type=Path, nargs="+", action="extend",
+                    help="results folders (default: every folder under results/ with a runs.csv)")
+    rp.add_argument("--out", type=Path, help="report folder (default: DIR/report for one input)")
+    rp.add_argument("--no-state-tsne", action="store_true", help="skip the state t-SNE figures (slowest)")
+
+
+def cmd_report(args) -> int:
+    import sys
+
+    from benchmark.report.build import build_report
+
+    inputs = args.inputs or sorted(p.parent for p in results_root().glob("*/runs.csv"))
+    if not inputs:
+        raise UserError(f"no results folders under {results_root()}; run `bench run` first or pass --in DIR")
+    for folder in inputs:
+        if not (folder / "runs.csv").is_file():
+            raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
+    if args.out is None and len(inputs) > 1:
+        raise UserError("several --in folders need --out DIR for the combined report")
+    out = (args.out or inputs[0] / "report").resolve()
+    from benchmark.sweep import check_writable
+    check_writable(out)
+    written, notes = build_report([p.resolve() for p in inputs], out, state_figures=not args.no_state_tsne)
+    for path in written:
+        print(path)
+    for note in notes:
+        print(f"bench report: skipped {note}", file=sys.stderr)
+    return 0
+
 
 def cmd_perf(args) -> int:
     import json
@@ -77,4 +107,4 @@ def cmd_run(args) -> int:
     return run_sweep(specs, out.resolve(), args.workers, args.backend)
 
 
-RUN_COMMANDS = {"run": cmd_run, "perf": cmd_perf}
+RUN_COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report}

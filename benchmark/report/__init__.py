@@ -1,0 +1,1 @@
+"""`bench report`: tables, statistics and figures from results folders. It never trains anything."""

@@ -1,0 +1,89 @@
+"""Build a report folder from results folders: tables, statistics, figures, and a list of notes."""
+from __future__ import annotations
+
+import platform
+from pathlib import Path
+
+import pandas as pd
+
+from benchmark.atomic import write_text
+from benchmark.report import figures
+from benchmark.report.load import Results, load_results
+from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
+                                    probability_of_improvement_interval)
+from benchmark.report.tables import cell_table, method_order, table1_latex, table1_markdown
+
+
+def task_scores(runs: pd.DataFrame, algo: str, cells: list[tuple[str, str]] | None = None) -> list:
+    """Per-task arrays of normalised scores (one entry per seed) for `algo`."""
+    sub = runs[runs.algo == algo]
+    cells = cells or sorted(set(zip(sub.env, sub.noise)))
+    return [sub[(sub.env == e) & (sub.noise == n)].sort_values("seed").normalized_return.to_numpy() for e, n in cells]
+
+
+def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
+    lines = ["# Aggregate statistics of normalised scores",
+             "Normalised score (R - R_random) / (R_expert - R_random) of the final return. Intervals: 95% "
+             "stratified bootstrap over seeds within each task (task = env x noise; 2000 resamples, seed 0).",
+             "", "| method | tasks | runs | IQM [95% CI] | mean [95% CI] |", "|---|---|---|---|---|"]
+    for algo in method_order(runs.algo):
+        tasks = task_scores(runs, algo)
+        iq, iq_ci = aggregate(tasks, iqm), bootstrap_interval(tasks, iqm)
+        mu, mu_ci = aggregate(tasks, mean), bootstrap_interval(tasks, mean)
+        lines.append(f"| {algo} | {len(tasks)} | {sum(len(t) for t in tasks)} | {iq:.3f} [{iq_ci[0]:.3f}, {iq_ci[1]:.3f}] "
+                     f"| {mu:.3f} [{mu_ci[0]:.3f}, {mu_ci[1]:.3f}] |")
+    lines += ["", f"## Probability that {reference} improves on each method",
+              f"P({reference} > X): over the tasks both have, the chance that a random seed of {reference} "
+              "scores above a random seed of X (ties count one half), with a 95% stratified bootstrap interval.", ""]
+    if reference not in set(runs.algo):
+        lines.append(f"(skipped: no {reference} runs in these results)")
+        return "\n".join(lines) + "\n"
+    lines += [f"| X | common tasks | P({reference} > X) [95% CI] |", "|---|---|---|"]
+    ref_cells = set(zip(runs[runs.algo == reference].env, runs[runs.algo == reference].noise))
+    for algo in method_order(runs.algo):
+        if algo == reference:
+            continue
+        common = sorted(ref_cells & set(zip(runs[runs.algo == algo].env, runs[runs.algo == algo].noise)))
+        if not common:
+            lines.append(f"| {algo} | 0 | — |")
+            continue
+        x, y = task_scores(runs, reference, common), task_scores(runs, algo, common)
+        p, (lo, hi) = probability_of_improvement(x, y), probability_of_improvement_interval(x, y)
+        lines.append(f"| {algo} | {len(common)} | {p:.3f} [{lo:.3f}, {hi:.3f}] |")
+    return "\n".join(lines) + "\n"
+
+
+def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str]]:
+    results: Results = load_results(folders)
+    written: list[Path] = []
+    notes: list[str] = []
+    if results.runs.empty:
+        notes.append("no finished ok runs: tables and figures skipped")
+        return written, notes
+    table = cell_table(results.runs)
+    for name, text in (("table1.md", table1_markdown(table, len(results.failed))),
+                       ("table1.tex", table1_latex(table)),
+                       ("stats.md", stats_markdown(results.runs))):
+        write_text(out / name, text)
+        written.append(out / name)
+    write_text(out / "table1.csv", table.to_csv(index=False, float_format="%.4f"))
+    written.append(out / "table1.csv")
+    makers = [figures.learning_curves, figures.p_acc_curve, figures.dida_embeddings,
+              figures.ablation_bars, figures.gaussian_scale]
+    for make in makers:
+        paths, note = make(results, out / "figures")
+        written += paths
+        if note:
+            notes.append(note)
+    if state_figures:
+        paths, note = figures.state_tsne(sorted(set(results.runs.env)), out / "figures")
+        written += paths
+        if note:
+            notes.append(note)
+    readme = ["# Report", f"Built by `bench report` from: {', '.join(str(f) for f in folders)}.",
+              f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
+              f"{len(results.failed)} failed.", "", *[f"- {p.relative_to(out)}" for p in written],
+              "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
+    write_text(out / "README.md", "\n".join(readme) + "\n")
+    written.append(out / "README.md")
+    return written, notes

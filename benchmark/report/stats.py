@@ -1,0 +1,60 @@
+"""Aggregate statistics over a (seeds x tasks) score matrix, rliable-style, as small pure functions.
+
+A task is one (env, noise) cell. Intervals are 95% stratified bootstrap intervals: seeds are
+resampled with replacement within each task, independently. The probability of improvement P(X > Y) averages, over tasks, the probability that a
+random seed of X beats a random seed of Y (ties count one half).
+"""
+from __future__ import annotations
+
+from typing import Callable, Sequence
+
+import numpy as np
+from scipy import stats  # trim_mean
+
+Tasks = Sequence[np.ndarray]  # one 1-D array of per-seed scores per task
+
+
+def iqm(scores: np.ndarray) -> float:
+    """Interquartile mean: the mean of the middle 50% of all scores."""
+    return float(stats.trim_mean(np.ravel(scores), 0.25))
+
+
+def mean(scores: np.ndarray) -> float:
+    return float(np.mean(scores))
+
+
+def aggregate(tasks: Tasks, statistic: Callable[[np.ndarray], float]) -> float:
+    return statistic(np.concatenate([np.asarray(t, dtype=float) for t in tasks]))
+
+
+def bootstrap_interval(tasks: Tasks, statistic: Callable[[np.ndarray], float], n_resamples: int = 2000,
+                       seed: int = 0) -> tuple[float, float]:
+    """95% stratified bootstrap (percentile) interval of `statistic` over all tasks' scores.
+
+    Each resample redraws every task's seeds with replacement, independently, then pools them.
+    (scipy.stats.bootstrap does the same but refuses tasks with a single seed.)
+    """
+    samples = [np.asarray(t, dtype=float) for t in tasks]
+    rng = np.random.default_rng(seed)
+    draws = [statistic(np.concatenate([rng.choice(s, len(s)) for s in samples])) for _ in range(n_resamples)]
+    return float(np.percentile(draws, 2.5)), float(np.percentile(draws, 97.5))
+
+
+def probability_of_improvement(x_tasks: Tasks, y_tasks: Tasks) -> float:
+    """P(X > Y): over tasks, the chance that a random seed of X scores above one of Y."""
+    per_task = []
+    for x, y in zip(x_tasks, y_tasks):
+        x, y = np.asarray(x, float)[:, None], np.asarray(y, float)[None, :]
+        per_task.append(float(np.mean((x > y) + 0.5 * (x == y))))
+    return float(np.mean(per_task))
+
+
+def probability_of_improvement_interval(x_tasks: Tasks, y_tasks: Tasks, n_resamples: int = 2000,
+                                        seed: int = 0) -> tuple[float, float]:
+    """95% stratified bootstrap interval of P(X > Y): seeds of X and of Y resampled per task."""
+    rng = np.random.default_rng(seed)
+    xs = [np.asarray(t, float) for t in x_tasks]
+    ys = [np.asarray(t, float) for t in y_tasks]
+    draws = [probability_of_improvement([rng.choice(x, len(x)) for x in xs], [rng.choice(y, len(y)) for y in ys])
+             for _ in range(n_resamples)]
+    return float(np.percentile(draws, 2.5)), float(np.percentile(draws, 97.5))

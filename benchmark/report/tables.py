@@ -1,0 +1,149 @@
+"""Table 1 (paper §6.1): rows env x noise, columns methods, mean +- std over seeds of the final
+return, the best per row in bold, beside the paper's numbers and our difference from them."""
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from benchmark.paths import CONFIG_DIR
+from benchmark.tasks import tasks
+from datasets.noise import PAPER_NOISES
+
+PAPER_METHOD_ORDER = ("dida", "gwil", "sail", "tpil", "gail", "bc")
+DASH = "—"
+
+
+def paper_table() -> pd.DataFrame:
+    return pd.read_csv(CONFIG_DIR / "paper_table1.csv")
+
+
+def base_method(column: str) -> str:
+    """'gail@quick' -> 'gail' (the report labels a method run at several presets by preset)."""
+    return column.split("@")[0]
+
+
+def method_order(algos) -> list[str]:
+    """The paper's column order first, then any other method present, alphabetically."""
+    rank = {a: i for i, a in enumerate(PAPER_METHOD_ORDER)}
+    return sorted(set(algos), key=lambda a: (rank.get(base_method(a), len(rank)), a))
+
+
+def row_order(cells) -> list[tuple[str, str]]:
+    """(env, noise) rows: registry order of envs, the paper's noise order, then other noises."""
+    cells = set(cells)
+    envs = [e for e in tasks() if any(c[0] == e for c in cells)]
+    out = []
+    for env in envs:
+        noises = {n for e, n in cells if e == env}
+        out += [(env, n) for n in PAPER_NOISES if n in noises] + [(env, n) for n in sorted(noises - set(PAPER_NOISES))]
+    return out
+
+
+def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """Long table: env, noise, algo, seeds, return mean/std, normalised mean/std, paper, difference."""
+    grouped = runs.groupby(["env", "noise", "algo"])
+    table = grouped.agg(seeds=("seed", "nunique"), return_mean=("return_mean", "mean"),
+                        return_std=("return_mean", lambda x: x.std(ddof=0)),
+                        normalized_mean=("normalized_return", "mean"),
+                        normalized_std=("normalized_return", lambda x: x.std(ddof=0))).reset_index()
+    paper = paper_table().rename(columns={"method": "algo", "return_mean": "paper_return_mean",
+                                          "return_std": "paper_return_std"})
+    table["method"] = table.algo.map(base_method)
+    table = table.merge(paper[["env", "noise", "algo", "paper_return_mean", "paper_return_std"]]
+                        .rename(columns={"algo": "method"}), on=["env", "noise", "method"], how="left")
+    table["difference"] = table.return_mean - table.paper_return_mean
+    return table
+
+
+def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
+    """Formatted cells with the best (highest mean) of each row in bold; missing cells a dash."""
+    index = {(r.env, r.noise, r.algo): r for r in table.itertuples()}
+    grid = []
+    for env, noise in rows:
+        present = {a: index[(env, noise, a)] for a in algos if (env, noise, a) in index}
+        values = {a: fmt(r)[1] for a, r in present.items()}
+        finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)}
+        best = max(finite.values()) if finite else None
+        grid.append([fmt(present[a])[0] if a in present else DASH for a in algos])
+        grid[-1] = [f"**{text}**" if a in finite and finite[a] == best and len(finite) > 1 else text
+                    for a, text in zip(algos, grid[-1])]
+    return grid
+
+
+def _markdown(header: list[str], body: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(row) + " |" for row in body]
+    return "\n".join(lines)
+
+
+def _expert_label(env: str) -> str:
+    task = tasks()[env]
+    ours = f"{task.expert_return:.1f}" if task.expert_return is not None else "?"
+    paper = f", paper {task.paper_expert_return:.1f}" if task.paper_expert_return is not None else ""
+    return f"{env} (expert {ours}{paper})"
+
+
+def _returns(r):
+    return f"{r.return_mean:.1f} ± {r.return_std:.1f}", r.return_mean
+
+
+def _normalized(r):
+    return f"{r.normalized_mean:.2f} ± {r.normalized_std:.2f}", r.normalized_mean
+
+
+def _paper(r):
+    if pd.isna(r.paper_return_mean):
+        return DASH, None
+    return f"{r.paper_return_mean:.1f} ± {r.paper_return_std:.1f}", r.paper_return_mean
+
+
+def _difference(r):
+    return (DASH, None) if pd.isna(r.difference) else (f"{r.difference:+.1f}", None)
+
+
+def table1_markdown(table: pd.DataFrame, n_failed: int = 0) -> str:
+    algos, rows = method_order(table.algo), row_order(zip(table.env, table.noise))
+    header = ["env", "noise", *algos]
+    label = lambda body: [[_expert_label(e), n, *cells] for (e, n), cells in zip(rows, body)]
+    total = len(rows) * len(algos)
+    missing = total - len(table)
+    seeds = sorted(table.seeds.unique())
+    parts = [
+        "# Table 1: final return on the clean env (mean ± std over seeds)",
+        f"Final return: the trained policy's mean true return over the preset's final evaluation "
+        f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold. "
+        f"{missing} of {total} cells missing (—){f'; {n_failed} failed runs excluded' if n_failed else ''}.",
+        _markdown(header, label(_grid(table, rows, algos, _returns))),
+        "## Normalised score (R - R_random) / (R_expert - R_random)",
+        _markdown(header, label(_grid(table, rows, algos, _normalized))),
+        "## The paper's Table 1 (its expert: Hopper 1813.6, Swimmer 122.8)",
+        _markdown(header, label(_grid(table, rows, algos, _paper))),
+        "## Ours minus the paper (return; our experts are stronger, compare normalised scores)",
+        _markdown(header, label(_grid(table, rows, algos, _difference))),
+    ]
+    return "\n\n".join(parts) + "\n"
+
+
+def _tex_escape(text: str) -> str:
+    return text.replace("_", r"\_").replace("%", r"\%")
+
+
+def table1_latex(table: pd.DataFrame) -> str:
+    algos, rows = method_order(table.algo), row_order(zip(table.env, table.noise))
+    grid = _grid(table, rows, algos, _returns)
+    lines = [r"\begin{table}[t]", r"\centering", r"\small",
+             r"\caption{Final return on the clean environment (mean $\pm$ std over seeds); best per row in bold.}",
+             r"\begin{tabular}{ll" + "c" * len(algos) + "}", r"\toprule",
+             "Env & Noise & " + " & ".join(_tex_escape(a.upper()) for a in algos) + r" \\", r"\midrule"]
+    previous = None
+    for (env, noise), cells in zip(rows, grid):
+        if previous is not None and env != previous:
+            lines.append(r"\midrule")
+        cells = [c.replace("±", r"$\pm$") for c in cells]
+        cells = [r"\textbf{" + c[2:-2] + "}" if c.startswith("**") else c for c in cells]
+        env_cell = _tex_escape(_expert_label(env)) if env != previous else ""
+        lines.append(f"{env_cell} & {_tex_escape(noise)} & " + " & ".join(cells) + r" \\")
+        previous = env
+    lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
+    return "\n".join(lines) + "\n"

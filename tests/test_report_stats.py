@@ -1,0 +1,35 @@
+"""Report statistics on tiny matrices with exact answers."""
+import numpy as np
+import pytest
+
+from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
+                                    probability_of_improvement_interval)
+
+
+def test_iqm_is_the_mean_of_the_middle_half():
+    assert iqm(np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0])) == 3.5  # drops 0, 1 and 6, 100
+    assert iqm(np.arange(4.0)) == 1.5
+    assert mean(np.array([1.0, 2.0, 6.0])) == 3.0
+
+
+def test_aggregate_pools_tasks():
+    assert aggregate([np.array([1.0, 3.0]), np.array([5.0])], mean) == 3.0
+
+
+def test_probability_of_improvement_exact_and_ordered():
+    x = [np.array([3.0, 4.0]), np.array([1.0])]
+    y = [np.array([1.0, 3.5]), np.array([1.0])]
+    # task 1: pairs (3>1, 3<3.5, 4>1, 4>3.5) -> 3/4; task 2: tie -> 1/2; mean 5/8
+    assert probability_of_improvement(x, y) == 0.625
+    assert probability_of_improvement(y, x) == 0.375  # argument order: P(first > second)
+    assert probability_of_improvement(x, x) == 0.5
+
+
+def test_bootstrap_intervals_contain_the_point_and_collapse_without_spread():
+    tasks = [np.array([0.1, 0.5, 0.9, 0.4]), np.array([0.2, 0.3, 0.8, 0.6])]
+    low, high = bootstrap_interval(tasks, iqm, n_resamples=500)
+    assert low <= aggregate(tasks, iqm) <= high and low < high
+    assert bootstrap_interval([np.full(3, 0.7), np.full(3, 0.7)], mean, n_resamples=200) == pytest.approx((0.7, 0.7))
+    assert bootstrap_interval([np.array([0.2]), np.array([0.4])], mean) == (pytest.approx(0.3), pytest.approx(0.3))
+    lo, hi = probability_of_improvement_interval([np.array([5.0, 6.0])], [np.array([1.0, 2.0])], n_resamples=200)
+    assert lo == hi == 1.0
