@@ -102,7 +102,10 @@ def _tsne(x: np.ndarray, seed: int = 0) -> np.ndarray:
     from sklearn.manifold import TSNE
 
     perplexity = min(30.0, max(5.0, (len(x) - 1) / 4))
-    return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed).fit_transform(x)
+    # 500 iterations (sklearn's default is 1000): the layout is settled well before on these
+    # few hundred to two thousand points, and the report stays quick
+    return TSNE(n_components=2, perplexity=perplexity, init="pca", max_iter=500,
+                random_state=seed).fit_transform(x)
 
 
 def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None]:
@@ -174,7 +177,7 @@ def gaussian_scale(results: Results, out: Path) -> tuple[list[Path], str | None]
     from datasets.noise import parse_noise
 
     runs = results.runs[results.runs.algo == "gail"]
-    gaussian = runs[runs.noise.map(lambda n: parse_noise(n)[0] == "gaussian")]
+    gaussian = runs[np.array([parse_noise(n)[0] == "gaussian" for n in runs.noise], dtype=bool)]
     if gaussian.noise.nunique() < 2:
         return [], "GAIL against Gaussian scale: fewer than two Gaussian scales of GAIL in the results"
     gaussian = gaussian.assign(sigma=gaussian.noise.map(lambda n: parse_noise(n)[1]["sigma"]))

@@ -14,30 +14,34 @@ from scipy import stats  # trim_mean
 Tasks = Sequence[np.ndarray]  # one 1-D array of per-seed scores per task
 
 
-def iqm(scores: np.ndarray) -> float:
-    """Interquartile mean: the mean of the middle 50% of all scores."""
-    return float(stats.trim_mean(np.ravel(scores), 0.25))
+def iqm(scores: np.ndarray, axis: int | None = None):
+    """Interquartile mean: the mean of the middle 50% of the scores (all of them, or along axis)."""
+    if axis is None:
+        return float(stats.trim_mean(np.ravel(scores), 0.25))
+    return stats.trim_mean(scores, 0.25, axis=axis)
 
 
-def mean(scores: np.ndarray) -> float:
-    return float(np.mean(scores))
+def mean(scores: np.ndarray, axis: int | None = None):
+    return float(np.mean(scores)) if axis is None else np.mean(scores, axis=axis)
 
 
 def aggregate(tasks: Tasks, statistic: Callable[[np.ndarray], float]) -> float:
     return statistic(np.concatenate([np.asarray(t, dtype=float) for t in tasks]))
 
 
-def bootstrap_interval(tasks: Tasks, statistic: Callable[[np.ndarray], float], n_resamples: int = 2000,
+def bootstrap_interval(tasks: Tasks, statistic: Callable, n_resamples: int = 2000,
                        seed: int = 0) -> tuple[float, float]:
     """95% stratified bootstrap (percentile) interval of `statistic` over all tasks' scores.
 
-    Each resample redraws every task's seeds with replacement, independently, then pools them.
-    (scipy.stats.bootstrap does the same but refuses tasks with a single seed.)
+    Each resample redraws every task's seeds with replacement, independently, then pools them;
+    `statistic(matrix, axis=1)` scores all resamples at once. (scipy.stats.bootstrap does the
+    same but refuses tasks with a single seed.)
     """
-    samples = [np.asarray(t, dtype=float) for t in tasks]
     rng = np.random.default_rng(seed)
-    draws = [statistic(np.concatenate([rng.choice(s, len(s)) for s in samples])) for _ in range(n_resamples)]
-    return float(np.percentile(draws, 2.5)), float(np.percentile(draws, 97.5))
+    draws = np.concatenate([s[rng.integers(0, len(s), size=(n_resamples, len(s)))]
+                            for s in (np.asarray(t, dtype=float) for t in tasks)], axis=1)
+    values = statistic(draws, axis=1)
+    return float(np.percentile(values, 2.5)), float(np.percentile(values, 97.5))
 
 
 def probability_of_improvement(x_tasks: Tasks, y_tasks: Tasks) -> float:

@@ -1,0 +1,76 @@
+"""`bench report` on a small committed results folder (made by `bench run --preset smoke`)."""
+import hashlib
+import shutil
+from pathlib import Path
+
+import pandas as pd
+
+from benchmark.report.figures import state_tsne
+from tests.conftest import assert_user_error, run_bench
+
+FIXTURE = Path(__file__).parent / "fixtures" / "results-mini"
+
+
+def _digest(folder: Path) -> str:
+    h = hashlib.sha256()
+    for f in sorted(p for p in folder.rglob("*") if p.is_file()):
+        h.update(str(f.relative_to(folder)).encode() + f.read_bytes())
+    return h.hexdigest()
+
+
+def test_report_from_the_fixture(tmp_path):
+    before = _digest(FIXTURE)
+    out = tmp_path / "report"
+    proc = run_bench("report", "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
+    printed = {Path(line) for line in proc.stdout.split()}
+    for name in ("table1.md", "table1.tex", "table1.csv", "stats.md", "README.md"):
+        assert out / name in printed and (out / name).stat().st_size > 0
+    for fig in ("learning_curves", "p_acc", "embeddings_tsne", "das_confusion", "ablations", "gail_gaussian_scale"):
+        for ext in ("png", "pdf"):
+            assert (out / "figures" / f"{fig}.{ext}") in printed, fig
+    assert _digest(FIXTURE) == before  # a pure function of the store
+    md = (out / "table1.md").read_text()
+    assert "| dida | gail | bc | dida-no-das |" in md  # the paper's order, then the rest
+    assert "0 of 16 cells missing" in md
+    table = pd.read_csv(out / "table1.csv")
+    assert set(table.seeds) == {2}
+    stats_md = (out / "stats.md").read_text()
+    assert "P(dida > X)" in stats_md and "| gail | 4 |" in stats_md
+
+
+def test_partial_and_combined_folders(tmp_path):
+    partial = tmp_path / "partial"
+    shutil.copytree(FIXTURE, partial)
+    runs = pd.read_csv(partial / "runs.csv")
+    runs[~((runs.algo == "gail") & (runs.noise == "shuffle"))].to_csv(partial / "runs.csv", index=False)
+    out = tmp_path / "combined"
+    run_bench("report", "--in", str(partial), "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
+    table = pd.read_csv(out / "table1.csv")
+    assert len(table) == 16 and set(table.seeds) == {2}  # duplicates across folders counted once
+    out2 = tmp_path / "partial-only"
+    run_bench("report", "--in", str(partial), "--out", str(out2), "--no-state-tsne", check=True)
+    md = (out2 / "table1.md").read_text()
+    assert "1 of 16 cells missing" in md
+    assert "| shuffle | " in md and "| — |" in md
+
+
+def test_missing_data_is_skipped_with_a_note(tmp_path):
+    only_bc = tmp_path / "bc"
+    shutil.copytree(FIXTURE, only_bc)
+    runs = pd.read_csv(only_bc / "runs.csv")
+    runs[runs.algo == "bc"].to_csv(only_bc / "runs.csv", index=False)
+    proc = run_bench("report", "--in", str(only_bc), "--no-state-tsne", check=True)
+    assert "skipped p_acc curve" in proc.stderr and "skipped ablation bars" in proc.stderr
+    assert not (only_bc / "report" / "figures" / "p_acc.png").exists()
+
+
+def test_report_bad_input(tmp_path):
+    assert_user_error(run_bench("report", "--in", str(tmp_path / "nope")), "not a results folder")
+    assert_user_error(run_bench("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")
+
+
+def test_state_tsne_figures(tmp_path):
+    paths, note = state_tsne(["hopper"], tmp_path, per_class=40)
+    assert note is None
+    assert {p.name for p in paths} == {"states_tsne_full_hopper.png", "states_tsne_full_hopper.pdf",
+                                       "states_tsne_simplified_hopper.png", "states_tsne_simplified_hopper.pdf"}
