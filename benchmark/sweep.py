@@ -1,6 +1,7 @@
 """A sweep: expand a grid into specs, skip what is finished, run the rest, keep runs.csv current."""
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import sys
@@ -60,6 +61,30 @@ def check_writable(out_dir: Path) -> None:
         raise UserError(f"output folder {out_dir} is not writable ({probe} is not a writable folder)")
 
 
+def remove_stale_staging(out_dir: Path) -> None:
+    """Delete the staging folders of killed runs (`<run_id>.<pid>` whose process is gone), and the
+    staging root once empty; a sweep running beside this one into the same store keeps its own."""
+    staging = out_dir / ".staging"
+    if not staging.is_dir():
+        return
+    for folder in staging.iterdir():
+        pid = folder.name.rpartition(".")[2]
+        if not (pid.isdigit() and _alive(int(pid))):
+            shutil.rmtree(folder, ignore_errors=True)
+    with contextlib.suppress(OSError):
+        staging.rmdir()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _fmt_eta(seconds: float) -> str:
     seconds = int(seconds)
     return f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else f"{seconds // 60}m{seconds % 60:02d}s"
@@ -81,17 +106,17 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
           f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
           f"{min(workers, max(len(pending), 1))} workers; store {out_dir}", file=sys.stderr)
     out_dir.mkdir(parents=True, exist_ok=True)
-    shutil.rmtree(out_dir / ".staging", ignore_errors=True)  # leftovers of killed runs
+    remove_stale_staging(out_dir)
     failures: list[dict] = []
-    start, finished = time.time(), 0
+    start, finished, run_seconds = time.time(), 0, 0.0
     executor = BACKENDS[backend](min(workers, max(len(pending), 1)))
     for result in executor.run(pending, out_dir):
         finished += 1
         write_runs_csv(out_dir)
         if result["status"] != "ok":
             failures.append(result)
-        elapsed = time.time() - start
-        eta = elapsed / finished * (len(pending) - finished)
+        run_seconds += result["wall_s"]
+        eta = run_seconds / finished * (len(pending) - finished) / executor.workers
         running = min(executor.workers, len(pending) - finished)
         outcome = (f"return {result['return_mean']:.1f} (norm {result['normalized_return']:.2f})"
                    if result["status"] == "ok" else f"FAILED: {result['error']}")
@@ -99,7 +124,7 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
               f"ETA {_fmt_eta(eta)}] {result['algo']} {result['env']} {result['noise']} "
               f"seed{result['seed']}: {outcome} ({result['wall_s']:.0f}s)", file=sys.stderr)
     csv_path = write_runs_csv(out_dir)
-    shutil.rmtree(out_dir / ".staging", ignore_errors=True)
+    remove_stale_staging(out_dir)
     print(f"bench run: {len(pending) - len(failures)} ok, {len(failures)} failed in "
           f"{_fmt_eta(time.time() - start)}; results in {csv_path}", file=sys.stderr)
     for r in failures:

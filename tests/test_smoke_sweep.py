@@ -40,3 +40,8 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     assert set(runs.status) == {"ok"} and runs.run_id.is_unique
     assert runs.return_mean.astype(float).notna().all()
     assert runs.normalized_return.astype(float).notna().all()
+    report = run_bench("report", "--in", str(out), "--no-state-tsne", check=True)
+    table = (out / "report" / "table1.md").read_text()
+    cells = 12 * (len(full) + len(variants))  # rows: 2 envs x 6 noises; variants ran one row each
+    assert f"{cells - 12 * len(full) - len(variants)} of {cells} cells missing" in table
+    assert (out / "report" / "figures" / "learning_curves.png").exists() and "stats.md" in report.stdout
