@@ -72,10 +72,10 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
     for ax in axes:
         for h, l in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(l, h)
+    fig.suptitle("Learning curves: evaluation return on the clean env (mean ± std over seeds)")
     fig.tight_layout()
     fig.legend(handles.values(), handles.keys(), loc="upper center", ncol=4, frameon=False,
                bbox_to_anchor=(0.5, 0.0))
-    fig.suptitle("Learning curves: evaluation return on the clean env (mean ± std over seeds)")
     return save(fig, out, "learning_curves"), None
 
 
@@ -169,7 +169,7 @@ def ablation_bars(results: Results, out: Path) -> tuple[list[Path], str | None]:
         ax.set_xticks(np.arange(len(noises)) + 0.4 - width / 2, noises, rotation=30, ha="right")
         ax.set_ylabel("normalised score")
         ax.set_title(f"ablation: {name} (mean ± std over seeds, all envs)")
-        ax.legend(frameon=False)
+        ax.legend(frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     return save(fig, out, "ablations"), None
 
 
