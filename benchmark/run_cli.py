@@ -20,6 +20,8 @@ def add_run_parser(sub) -> None:
     r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     r.add_argument("--backend", default="local")
     r.add_argument("--out", type=Path, help="store folder (default results/<suite or sweep>-<preset>)")
+    r.add_argument("--dry-run", action="store_true",
+                   help="list the runs that would start and their estimated cost; run nothing")
 
     p = sub.add_parser("perf", help="training throughput of algorithms vs bare SB3 PPO, in one process")
     p.add_argument("--algo", required=True, help="names, comma-separated, or all")
@@ -104,6 +106,10 @@ def cmd_run(args) -> int:
         grid = make_grid(args.algo, args.env, args.noise, args.seeds)
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
     specs = grid_specs(grid, args.preset, args.steps)
+    if args.dry_run:
+        from benchmark.sweep import dry_run
+        print(dry_run(specs, out.resolve(), args.workers))
+        return 0
     return run_sweep(specs, out.resolve(), args.workers, args.backend)
 
 

@@ -52,6 +52,25 @@ def grid_specs(grid: Grid, preset: str, steps: int | None) -> list[RunSpec]:
             for a in grid.algos for e in grid.envs for n in grid.noises for s in range(grid.seeds)]
 
 
+def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
+    """What a sweep would run and what it would cost, from the reference throughputs measured on
+    this project's machine (`benchmark/presets.py`; `bench perf` measures yours)."""
+    from benchmark.presets import REFERENCE_ENV_STEPS_PER_S, REFERENCE_OFFLINE_UPDATES_PER_S
+
+    unique = list({s.run_id: s for s in specs}.values())
+    done = finished_results(out_dir) if out_dir.exists() else {}
+    pending = [s for s in unique if done.get(s.run_id, {}).get("status") != "ok"]
+    env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
+    updates = sum(s.budget for s in pending if s.budget_unit == "updates")
+    core_h = (env_steps / REFERENCE_ENV_STEPS_PER_S + updates / REFERENCE_OFFLINE_UPDATES_PER_S) / 3600
+    lines = [f"  {s.run_id}  {s.label}  {s.budget:,} {s.budget_unit}" for s in pending]
+    lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
+                 f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
+                 f"{core_h:.1f} core-hours ({core_h / max(1, workers):.1f} h on {workers} workers) at "
+                 f"{REFERENCE_ENV_STEPS_PER_S:.0f} env steps/s per core; store {out_dir}")
+    return "\n".join(lines)
+
+
 def check_writable(out_dir: Path) -> None:
     """Fail before anything is created if `out_dir` cannot be made or written."""
     probe = out_dir

@@ -159,3 +159,13 @@ def test_every_suite_names_registered_things():
     for suite in suites().values():
         grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds)
         assert set(grid.algos) <= set(ALGORITHMS)
+
+
+def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_path):
+    out = tmp_path / "store"
+    proc = run_bench("run", "--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
+                     "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
+    last = proc.stdout.strip().splitlines()[-1]
+    assert "8 runs, 0 already finished, 8 would start: 1,200,000 env steps + 80,000 BC updates" in last
+    assert "core-hours" in last and len(proc.stdout.strip().splitlines()) == 9
+    assert not out.exists()
