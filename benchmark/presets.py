@@ -9,10 +9,10 @@ import yaml
 from benchmark.errors import unknown
 from benchmark.paths import CONFIG_DIR
 
-# Measured on this project's 2-core CI machine (see README, "Presets and their cost"):
-# single-core throughput used for the cost estimates printed by `bench list`.
-REFERENCE_ENV_STEPS_PER_S = 600.0  # SB3 PPO (2048 x 64 x 10) on Hopper-v5, one thread
-REFERENCE_OFFLINE_UPDATES_PER_S = 700.0  # BC, batch 256, (128, 128) MLP, one thread
+# Measured on this project's 2-core machine, one torch thread (README, "Presets and their cost"):
+# the single-core throughput behind the cost estimates of `bench list` and `bench run --dry-run`.
+REFERENCE_ENV_STEPS_PER_S = 500.0  # `bench perf` on Hopper: bare PPO 525, GAIL 536, DIDA 478 env steps/s
+REFERENCE_OFFLINE_UPDATES_PER_S = 300.0  # BC at `quick`: 20,000 updates with evaluation in 72-81 s
 
 
 @dataclass(frozen=True)

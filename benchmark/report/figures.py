@@ -127,8 +127,10 @@ def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None
         ax.set_title(f"round {int(f.stem.split('_')[1])}")
         ax.set_xticks([])
         ax.set_yticks([])
-    axes[0][0].legend(loc="lower left", frameon=False, markerscale=3, fontsize=6)
     fig.suptitle(f"t-SNE of {key[0]} embeddings ({key[1]}, {key[2]}, seed {key[3]}) over training")
+    fig.tight_layout()
+    fig.legend(*axes[0][0].get_legend_handles_labels(), loc="upper center", bbox_to_anchor=(0.5, 0.0),
+               ncol=3, frameon=False, markerscale=3)
     paths += save(fig, out, "embeddings_tsne")
 
     fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.2))
