@@ -33,12 +33,13 @@ class Algorithm:
 
         Online methods also get the shared PPO settings for `env` under the key `ppo`.
         """
-        config = _env_settings(self.config_file, env)
+        config = env_settings(self.config_file, env)
         if not self.offline:
-            config["ppo"] = _env_settings("ppo.yaml", env)
+            config["ppo"] = env_settings("ppo.yaml", env)
         return {**config, **dict(self.overrides)}
 
 
-def _env_settings(file: str, env: str) -> dict[str, Any]:
+def env_settings(file: str, env: str) -> dict[str, Any]:
+    """One settings file's `default:` section updated with its `env:` section."""
     raw = yaml.safe_load((CONFIG_DIR / file).read_text())
     return {**raw["default"], **(raw.get(env) or {})}

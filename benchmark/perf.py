@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from algorithms import get_algorithm
-from algorithms.base import _env_settings
+from algorithms.base import env_settings
 from benchmark.runner import RunContext, seed_everything
 from benchmark.spec import make_spec
 from benchmark.tasks import get_task
@@ -47,7 +47,7 @@ def raw_env_steps_per_s(env: str, steps: int) -> float:
 def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     from algorithms.core.loop import make_ppo, make_vec_env
 
-    cfg = _env_settings("ppo.yaml", env)
+    cfg = env_settings("ppo.yaml", env)
     start = time.perf_counter()  # construction counted, as it is for the algorithms
     _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
     model = make_ppo(norm, cfg, seed=0)
@@ -73,7 +73,7 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
     every row alike; ratios are taken to bare PPO's median."""
     torch.set_num_threads(1)
     np.random.seed(0)
-    ppo_cfg = _env_settings("ppo.yaml", env)
+    ppo_cfg = env_settings("ppo.yaml", env)
     rollout = ppo_cfg["n_steps"] * ppo_cfg["n_envs"]
     steps = -(-steps // rollout) * rollout  # PPO learns in whole rollouts: time whole rollouts
     bare_ppo_steps_per_s(env, 512)  # warm-up: imports, allocator, MuJoCo model load

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 import torch
 import yaml
-from torch import nn
 
+from algorithms.mlp import ACTIVATIONS
 from benchmark.atomic import publish_dir, staging_dir, write_json
 from benchmark.errors import UserError, unknown
 from benchmark.evaluation import evaluate
@@ -24,7 +24,6 @@ from benchmark.paths import CONFIG_DIR, data_root
 from benchmark.tasks import Task, get_task
 from benchmark.versions import git_commit, package_versions
 
-ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 OBS_CLIP = 10.0  # VecNormalize's default clip_obs, applied identically at inference
 EVAL_EPISODES = 100  # the paper's protocol for the expert's return
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from algorithms.base import _env_settings
+from algorithms.base import env_settings
 from algorithms.core.adversarial import discriminator_loss, reward_from_logits
 from algorithms.core.loop import RewardLearningCallback, make_ppo, make_vec_env
 from algorithms.core.reward_model import TrueReward
@@ -22,7 +22,7 @@ def _short_hopper():
 def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     """Relabelling with the true reward (truncation bootstrap re-applied) must reproduce SB3 exactly."""
     torch.set_num_threads(1)
-    cfg = {**_env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
     task = _short_hopper()
     _, bare_env = make_vec_env(task, 1, seed=3)
     bare = make_ppo(bare_env, cfg, seed=3)

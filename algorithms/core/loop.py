@@ -17,13 +17,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-from torch import nn
 
 from algorithms.core.recorder import TransitionRecorder
-from benchmark.errors import NonFiniteError
 from algorithms.core.reward_model import RewardModel
+from algorithms.mlp import ACTIVATIONS
+from benchmark.errors import NonFiniteError
 
-ACTIVATIONS = {"tanh": nn.Tanh, "relu": nn.ReLU}
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
             "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
 
