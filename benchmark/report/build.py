@@ -7,6 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.atomic import write_text
+from benchmark.paths import PROJECT_ROOT
 from benchmark.report import figures
 from benchmark.report.load import Results, load_results
 from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
@@ -53,6 +54,14 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
     return "\n".join(lines) + "\n"
 
 
+def _shown(path: Path) -> str:
+    """Paths inside the project relative to it, so a committed report names no machine's folders."""
+    try:
+        return str(path.resolve().relative_to(PROJECT_ROOT))
+    except ValueError:
+        return str(path)
+
+
 def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str]]:
     results: Results = load_results(folders)
     written: list[Path] = []
@@ -80,7 +89,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written += paths
         if note:
             notes.append(note)
-    readme = ["# Report", f"Built by `bench report` from: {', '.join(str(f) for f in folders)}.",
+    readme = ["# Report", f"Built by `bench report` from: {', '.join(_shown(f) for f in folders)}.",
               f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
               f"{len(results.failed)} failed.", "", *[f"- {p.relative_to(out)}" for p in written],
               "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
