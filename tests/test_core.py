@@ -3,7 +3,6 @@ and the GAIL discriminator's labels."""
 from dataclasses import replace
 
 import numpy as np
-import pytest
 import torch
 
 from algorithms.base import env_settings

@@ -9,7 +9,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
 
 from benchmark.report.load import Results  # noqa: E402
 from benchmark.report.tables import method_order, row_order  # noqa: E402
@@ -68,7 +67,7 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
         ax.set_title(f"{env}, {noise}")
         ax.set_xlabel("env steps (thousands)")
         ax.set_ylabel("return")
-    handles, labels = {}, {}
+    handles = {}
     for ax in axes:
         for h, l in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(l, h)
