@@ -109,8 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, help="output file for --format npz")
     d.add_argument("--force", action="store_true", help="overwrite --out")
 
-    from benchmark.run_cli import add_run_parser
-    add_run_parser(sub)
+    from benchmark.commands import add_commands
+    add_commands(sub)
     return p
 
 
@@ -119,8 +119,8 @@ COMMANDS = {"list": cmd_list, "expert": cmd_expert, "data": cmd_data}
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from benchmark.run_cli import RUN_COMMANDS
-    handler = {**COMMANDS, **RUN_COMMANDS}[args.command]
+    from benchmark.commands import COMMANDS as MORE_COMMANDS
+    handler = {**COMMANDS, **MORE_COMMANDS}[args.command]
     try:
         return handler(args)
     except UserError as e:

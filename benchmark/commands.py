@@ -1,4 +1,5 @@
-"""The `bench run` subcommand (kept apart from cli.py so each command reads on its own)."""
+"""The `bench run`, `bench perf` and `bench report` subcommands: parsers and handlers (cli.py has
+the data commands and the entry point)."""
 from __future__ import annotations
 
 import os
@@ -8,7 +9,7 @@ from benchmark.errors import UserError
 from benchmark.paths import results_root
 
 
-def add_run_parser(sub) -> None:
+def add_commands(sub) -> None:
     r = sub.add_parser("run", help="run a sweep (resumable): algorithms x envs x noises x seeds")
     r.add_argument("--algo", help="names, comma-separated, or all")
     r.add_argument("--env", help="names, comma-separated, or all")
@@ -113,4 +114,4 @@ def cmd_run(args) -> int:
     return run_sweep(specs, out.resolve(), args.workers, args.backend)
 
 
-RUN_COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report}
+COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report}
