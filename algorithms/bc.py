@@ -10,6 +10,7 @@ import numpy as np
 import torch
 
 from algorithms.base import Algorithm
+from algorithms.core.adversarial import Standardizer
 from algorithms.mlp import mlp
 
 
@@ -18,21 +19,20 @@ def train(ctx) -> None:
     rows = ctx.demos.transitions()
     obs = torch.as_tensor(rows["observations"], dtype=torch.float32)
     act = torch.as_tensor(rows["actions"], dtype=torch.float32)
-    mean, std = obs.mean(0), obs.std(0) + 1e-6  # statistics of what BC is given: the noisy states
+    norm = Standardizer(rows["observations"])  # statistics of what BC is given: the noisy states
     net = mlp(obs.shape[1], cfg["hidden"], act.shape[1])
     opt = torch.optim.Adam(net.parameters(), lr=cfg["learning_rate"], weight_decay=cfg["weight_decay"])
     low, high = ctx.task_action_bounds
 
     def policy(state: np.ndarray) -> np.ndarray:
         with torch.no_grad():
-            x = (torch.as_tensor(state, dtype=torch.float32) - mean) / std
-            return np.clip(net(x).numpy(), low, high)
+            return np.clip(net(norm(torch.as_tensor(state, dtype=torch.float32))).numpy(), low, high)
 
     generator = torch.Generator().manual_seed(ctx.spec.seed)
     losses = []
     for update in range(1, ctx.budget + 1):
         idx = torch.randint(len(obs), (cfg["batch_size"],), generator=generator)
-        loss = torch.nn.functional.mse_loss(net((obs[idx] - mean) / std), act[idx])
+        loss = torch.nn.functional.mse_loss(net(norm(obs[idx])), act[idx])
         opt.zero_grad()
         loss.backward()
         opt.step()
