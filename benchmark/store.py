@@ -36,7 +36,3 @@ def write_runs_csv(out_dir: Path) -> Path:
     path = out_dir / "runs.csv"
     write_text(path, frame.to_csv(index=False, float_format="%.6g"))
     return path
-
-
-def read_runs_csv(out_dir: Path) -> pd.DataFrame:
-    return pd.read_csv(out_dir / "runs.csv")
