@@ -5,11 +5,14 @@ from algorithms.base import Algorithm
 from algorithms.bc import BC
 from algorithms.dida import DIDA_VARIANTS
 from algorithms.gail import GAIL
+from algorithms.gwil import GWIL_VARIANTS
 from algorithms.ppo_true_reward import PPO_TRUE_REWARD
+from algorithms.sail import SAIL
 from algorithms.tpil import TPIL_VARIANTS
 from benchmark.errors import unknown
 
-ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, *DIDA_VARIANTS, *TPIL_VARIANTS, PPO_TRUE_REWARD]}
+ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, *DIDA_VARIANTS, *TPIL_VARIANTS, SAIL, *GWIL_VARIANTS,
+                                                      PPO_TRUE_REWARD]}
 
 METHODS = tuple(name for name, a in ALGORITHMS.items() if a.kind == "method")  # what `--algo all` runs
 

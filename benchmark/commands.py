@@ -14,7 +14,8 @@ def add_commands(sub) -> None:
     r.add_argument("--algo", help="names, comma-separated, or all")
     r.add_argument("--env", help="names, comma-separated, or all")
     r.add_argument("--noise", default="all", help="noise settings, comma-separated, or all (the paper's six)")
-    r.add_argument("--seeds", type=int, default=3, help="number of seeds, 0..K-1 (default 3)")
+    r.add_argument("--seeds", type=int, default=None,
+                   help="number of seeds, 0..K-1 (default 3, or the suite's; given, it overrides the suite's)")
     r.add_argument("--suite", help="a named grid from benchmark/configs/suites")
     r.add_argument("--preset", default="quick", help="smoke | quick | paper (default quick)")
     r.add_argument("--steps", type=int, help="override the preset's budget")
@@ -100,11 +101,11 @@ def cmd_run(args) -> int:
         if args.algo or args.env:
             raise UserError("--suite fixes the grid; do not combine it with --algo or --env")
         suite = get_suite(args.suite)
-        grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds)
+        grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds if args.seeds is None else args.seeds)
     else:
         if not args.algo or not args.env:
             raise UserError("give --algo and --env (names, comma-separated, or all), or --suite NAME")
-        grid = make_grid(args.algo, args.env, args.noise, args.seeds)
+        grid = make_grid(args.algo, args.env, args.noise, 3 if args.seeds is None else args.seeds)
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
     specs = grid_specs(grid, args.preset, args.steps)
     if args.dry_run:

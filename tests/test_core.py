@@ -7,7 +7,7 @@ import torch
 
 from algorithms.base import env_settings
 from algorithms.core.adversarial import discriminator_loss, reward_from_logits
-from algorithms.core.loop import RewardLearningCallback, make_ppo, make_vec_env
+from algorithms.core.loop import EvalSchedule, RewardLearningCallback, make_ppo, make_vec_env
 from algorithms.core.reward_model import TrueReward
 from algorithms.gail import GailRewardModel
 from benchmark.tasks import get_task
@@ -28,7 +28,7 @@ def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     bare.learn(512)
     recorder, norm = make_vec_env(task, 1, seed=3)
     looped = make_ppo(norm, cfg, seed=3)
-    callback = RewardLearningCallback(TrueReward(), recorder, norm, 512, [], lambda *a: None, scaler=None)
+    callback = RewardLearningCallback(TrueReward(), recorder, 512, EvalSchedule([], lambda *a: None), scaler=None)
     looped.learn(512, callback=callback)
     for (k, a), (_, b) in zip(bare.policy.state_dict().items(), looped.policy.state_dict().items()):
         torch.testing.assert_close(a, b, rtol=0, atol=0, msg=k)

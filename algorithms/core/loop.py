@@ -46,11 +46,12 @@ class ReturnScaler:
         return rewards / np.sqrt(self.stats.var + 1e-8)
 
 
-def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None) -> PPO:
+def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None,
+             ppo_class: type[PPO] = PPO) -> PPO:
     """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO)."""
     policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
                      "activation_fn": ACTIVATIONS[ppo_cfg["activation"]]}
-    return PPO("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+    return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
                tensorboard_log=tensorboard_log, **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
 
 
@@ -61,25 +62,40 @@ def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecN
     return recorder, VecNormalize(recorder, norm_obs=True, norm_reward=False, clip_obs=10.0)
 
 
+def segment_ids(dones: np.ndarray) -> np.ndarray:
+    """For (n_steps, n_envs) end flags, the id of the episode segment each step belongs to:
+    one id per episode piece of one env inside the rollout (a new one after each end)."""
+    n_steps, n_envs = dones.shape
+    starts = np.vstack([np.zeros((1, n_envs), dtype=np.int64), np.cumsum(dones[:-1], axis=0)])
+    return starts + (np.arange(n_envs) * n_steps)[None, :]
+
+
+class EvalSchedule:
+    """The learning curve's sampling points: one evaluation when a rollout passes one or more."""
+
+    def __init__(self, points: list[int], on_eval: Callable[[int, dict], None]):
+        self.pending, self.on_eval = sorted(points), on_eval
+
+    def evaluate_due(self, env_steps: int, diagnostics: dict, final: bool = False) -> None:
+        due = [p for p in self.pending if final or env_steps >= p]
+        if due:
+            self.pending = self.pending[len(due):]
+            self.on_eval(env_steps, dict(diagnostics))
+
+
 class RewardLearningCallback(BaseCallback):
     """Relabels each rollout with the reward model, updates it, and samples the learning curve."""
 
-    def __init__(self, reward_model: RewardModel, recorder: TransitionRecorder, norm: VecNormalize,
-                 budget: int, eval_points: list[int], on_eval: Callable[[int, dict], None],
-                 scaler: ReturnScaler | None):
+    def __init__(self, reward_model: RewardModel, recorder: TransitionRecorder, budget: int,
+                 schedule: EvalSchedule, scaler: ReturnScaler | None):
         super().__init__()
-        self.reward_model, self.recorder, self.norm = reward_model, recorder, norm
-        self.budget, self.scaler, self.on_eval = budget, scaler, on_eval
-        self.pending = sorted(eval_points)
+        self.reward_model, self.recorder = reward_model, recorder
+        self.budget, self.scaler, self.schedule = budget, scaler, schedule
         self.diagnostics: dict[str, float] = {}
 
     def evaluate_due(self, final: bool = False) -> None:
-        """Sample the curve once PPO has updated on the steps of every point reached (one
-        evaluation even when several points fall inside one rollout)."""
-        due = [p for p in self.pending if final or self.num_timesteps >= p]
-        if due:
-            self.pending = self.pending[len(due):]
-            self.on_eval(self.num_timesteps, dict(self.diagnostics))
+        """Sample the curve once PPO has updated on the steps of every point reached."""
+        self.schedule.evaluate_due(self.num_timesteps, self.diagnostics, final)
 
     def _on_rollout_start(self) -> None:  # SB3 calls this after the previous PPO update
         self.evaluate_due()
@@ -90,6 +106,7 @@ class RewardLearningCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         rollout = self.recorder.rollout()
         self.recorder.clear()
+        rollout["segment_ids"] = segment_ids(rollout["dones"])
         n_steps, n_envs = rollout["dones"].shape
         flat = {k: v.reshape(n_steps * n_envs, *v.shape[2:]) for k, v in rollout.items()}
         learned = np.asarray(self.reward_model.rewards(flat), dtype=np.float64).reshape(n_steps, n_envs)
@@ -110,11 +127,18 @@ class RewardLearningCallback(BaseCallback):
                             **self.recorder.pop_episode_stats()}
 
 
-def train_with_reward_model(ctx, reward_model: RewardModel) -> None:
-    """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way."""
+def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
+                            warm_start: Callable[[PPO, VecNormalize], None] | None = None) -> None:
+    """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way.
+
+    `ppo_class` may add to PPO's update (SAIL's regulariser) and `warm_start` may pretrain the
+    fresh policy before the first rollout (SAIL); neither changes the loop.
+    """
     cfg = ctx.config["ppo"]
     recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.spec.seed)
-    model = make_ppo(norm, cfg, ctx.spec.seed)
+    model = make_ppo(norm, cfg, ctx.spec.seed, ppo_class=ppo_class)
+    if warm_start is not None:
+        warm_start(model, norm)
 
     def act(obs: np.ndarray) -> np.ndarray:
         return model.predict(norm.normalize_obs(obs), deterministic=True)[0]
@@ -123,8 +147,8 @@ def train_with_reward_model(ctx, reward_model: RewardModel) -> None:
         ctx.evaluate(act, env_steps=env_steps, **diagnostics)
 
     scaler = ReturnScaler(cfg["n_envs"], cfg["gamma"]) if cfg["normalize_reward"] else None
-    callback = RewardLearningCallback(reward_model, recorder, norm, ctx.budget, ctx.spec.eval_points(),
-                                      on_eval, scaler)
+    callback = RewardLearningCallback(reward_model, recorder, ctx.budget,
+                                      EvalSchedule(ctx.spec.eval_points(), on_eval), scaler)
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.evaluate_due(final=True)
     ctx.finish(act)

@@ -1,7 +1,5 @@
-description: "the paper's Table 1: both paper envs x six noises x its methods (those implemented) x 3 seeds"
-# SAIL and GWIL join when they are implemented (issue 7); until then the suite runs the four
-# methods the harness has.
-algos: [dida, tpil, gail, bc]
+description: "the paper's Table 1: both paper envs x six noises x its six methods x 3 seeds"
+algos: [dida, gwil, sail, tpil, gail, bc]  # the paper's column order
 envs: [hopper, swimmer]
 noises: [none, shuffle, doubly-stochastic, normal, gaussian, combined]
 seeds: 3

@@ -1,0 +1,29 @@
+# GWIL (Fickinger et al. 2021). The coupling's settings are the original's (distances normalised
+# by their max, uniform marginals, square loss, one expert trajectory); `max_points` is ours: the
+# stride subsampling that keeps GW to milliseconds per episode (docs: algorithms/gwil.py).
+# `sac` is for the gwil-sac variant only: SB3's SAC defaults (the original used SAC with
+# (256, 256) networks), learning_starts capped at a quarter of the budget so small budgets train.
+default:
+  expert_episode: 0
+  max_points: 250
+  sac:
+    hidden: [256, 256]
+    activation: relu
+    learning_rate: 3.0e-4
+    buffer_size: 1000000
+    batch_size: 256
+    tau: 0.005
+    gamma: 0.99
+    ent_coef: auto
+    learning_starts: 10000
+swimmer:
+  sac:
+    hidden: [256, 256]
+    activation: relu
+    learning_rate: 3.0e-4
+    buffer_size: 1000000
+    batch_size: 256
+    tau: 0.005
+    gamma: 0.9999
+    ent_coef: auto
+    learning_starts: 10000

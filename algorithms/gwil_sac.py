@@ -1,0 +1,70 @@
+"""GWIL with SB3 SAC, as in the original: an episode's rewards are known only once it has ended.
+
+SAC trains once per finished episode (`train_freq = (1, "episode")`, as many gradient steps as
+the episode had env steps). Before that update, the callback overwrites the episode's rewards in
+the replay buffer (stored by SB3 with the true reward, which SAC never trains on) with the GW
+rewards. Observations are raw (no VecNormalize: SAC's replay buffer would hold stale statistics).
+"""
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from algorithms.core.loop import EvalSchedule
+from algorithms.core.reward_model import RewardModel
+from algorithms.mlp import ACTIVATIONS
+
+SAC_KEYS = ("learning_rate", "buffer_size", "batch_size", "tau", "gamma", "ent_coef")
+
+
+class EpisodeRelabelCallback(BaseCallback):
+    def __init__(self, reward_model: RewardModel, budget: int, schedule: EvalSchedule):
+        super().__init__()
+        self.reward_model, self.budget, self.schedule = reward_model, budget, schedule
+        self.start = 0
+        self.diagnostics: dict[str, float] = {}
+
+    def _on_rollout_start(self) -> None:  # after the previous episode's SAC update
+        self.schedule.evaluate_due(self.num_timesteps, self.diagnostics)
+        self.start = self.model.replay_buffer.pos
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buffer = self.model.replay_buffer
+        n = (buffer.pos - self.start) % buffer.buffer_size or buffer.buffer_size
+        rows = (self.start + np.arange(n)) % buffer.buffer_size
+        episode = {"observations": buffer.observations[rows, 0], "actions": buffer.actions[rows, 0],
+                   "next_observations": buffer.next_observations[rows, 0],
+                   "true_rewards": buffer.rewards[rows, 0].astype(np.float64),
+                   "dones": buffer.dones[rows, 0].astype(bool), "segment_ids": np.zeros(n, dtype=np.int64)}
+        learned = np.asarray(self.reward_model.rewards(episode), dtype=np.float32)
+        buffer.rewards[rows, 0] = learned
+        update = self.reward_model.update(episode, progress=min(1.0, self.num_timesteps / self.budget))
+        self.diagnostics = {**update, "learned_reward_mean": float(learned.mean()),
+                            "train_true_return": float(episode["true_rewards"].sum()), "episode_length": float(n)}
+
+
+def train_gwil_sac(ctx, reward_model: RewardModel) -> None:
+    cfg = ctx.config["sac"]
+    env = DummyVecEnv([ctx.task.make_env])
+    env.seed(ctx.spec.seed)
+    policy_kwargs = {"net_arch": list(cfg["hidden"]), "activation_fn": ACTIVATIONS[cfg["activation"]]}
+    model = SAC("MlpPolicy", env, seed=ctx.spec.seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+                train_freq=(1, "episode"), gradient_steps=-1,
+                learning_starts=min(cfg["learning_starts"], ctx.budget // 4),
+                **{**{k: cfg[k] for k in SAC_KEYS}, "buffer_size": min(cfg["buffer_size"], ctx.budget)})
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        return model.predict(obs, deterministic=True)[0]
+
+    def on_eval(env_steps: int, diagnostics: dict) -> None:
+        ctx.evaluate(act, env_steps=env_steps, **diagnostics)
+
+    callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(ctx.spec.eval_points(), on_eval))
+    model.learn(total_timesteps=ctx.budget, callback=callback)
+    callback.schedule.evaluate_due(model.num_timesteps, callback.diagnostics, final=True)
+    ctx.finish(act)
