@@ -20,6 +20,7 @@ from algorithms.base import env_settings
 from benchmark.runner import RunContext, seed_everything
 from benchmark.spec import make_spec
 from benchmark.tasks import get_task
+from datasets.anchor import random_episodes
 
 
 class _TimingContext(RunContext):
@@ -58,6 +59,7 @@ def bare_ppo_steps_per_s(env: str, steps: int) -> float:
 def algorithm_steps_per_s(algo: str, env: str, steps: int) -> float:
     """Budget units (env steps, or updates for offline methods) per second of training."""
     spec = make_spec(algo, env, "none", 0, "smoke", steps=steps)
+    random_episodes.cache_clear()  # time a standalone run: TPIL collects its anchor every time
     with tempfile.TemporaryDirectory() as folder:
         seed_everything(0)
         ctx = _TimingContext(spec, Path(folder))

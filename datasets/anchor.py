@@ -7,6 +7,8 @@ env passed through the very same noise operator as the expert data.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from benchmark.tasks import get_task
@@ -36,8 +38,11 @@ def shuffle_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndar
             "actions": noisy["actions"][first]}
 
 
-def random_anchor(env: str, noise: str, seed: int, n_transitions: int) -> dict[str, np.ndarray]:
-    """At least `n_transitions` random-policy transitions, noised like the expert data, cut to size."""
+@lru_cache(maxsize=4)
+def random_episodes(env: str, seed: int, n_transitions: int) -> Demonstrations:
+    """Clean random-policy episodes with at least `n_transitions` steps. Cached per process: a
+    sweep worker runs TPIL under many noises with the same (env, seed), and the rollouts (about
+    17 s for 50k Hopper steps) do not depend on the noise. Treat the result as read-only."""
     task = get_task(env)
     gym_env = task.make_env()
     gym_env.action_space.seed(seed)
@@ -56,7 +61,12 @@ def random_anchor(env: str, noise: str, seed: int, n_transitions: int) -> dict[s
                                 bool(terminated), bool(truncated)))
         total += len(actions)
         i += 1
-    demos = Demonstrations(tuple(episodes), {"env": env})
+    return Demonstrations(tuple(episodes), {"env": env})
+
+
+def random_anchor(env: str, noise: str, seed: int, n_transitions: int) -> dict[str, np.ndarray]:
+    """At least `n_transitions` random-policy transitions, noised like the expert data, cut to size."""
+    demos = random_episodes(env, seed, n_transitions)
     operator = draw_noise(noise, env, demos.obs_dim, seed)
     rows = demos.with_states(operator(demos.states())).transitions()
     return {k: rows[k][:n_transitions] for k in ("observations", "next_observations", "actions")}

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from benchmark.errors import UserError
-from datasets.anchor import broken_pairing, random_anchor, shuffle_anchor
+from datasets.anchor import broken_pairing, random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations, Episode
 from datasets.noise import (NOISES, PAPER_NOISES, Combined, Linear, canonical_noise, draw_noise,
                             parse_noise)
@@ -191,3 +191,15 @@ def test_random_anchor_goes_through_the_same_operator():
     np.testing.assert_array_equal(noisy["observations"], clean["observations"] @ A.T)
     np.testing.assert_array_equal(noisy["next_observations"], clean["next_observations"] @ A.T)
     np.testing.assert_array_equal(noisy["actions"], clean["actions"])
+
+
+def test_random_anchor_rollouts_are_collected_once_per_env_and_seed():
+    random_episodes.cache_clear()
+    first = random_anchor("hopper", "normal", 5, 200)
+    again = random_anchor("hopper", "normal", 5, 200)
+    random_anchor("hopper", "shuffle", 5, 200)  # another noise reuses the same rollouts
+    assert random_episodes.cache_info().misses == 1 and random_episodes.cache_info().hits == 2
+    for key in first:
+        np.testing.assert_array_equal(first[key], again[key])
+    random_episodes.cache_clear()
+    np.testing.assert_array_equal(random_anchor("hopper", "normal", 5, 200)["observations"], first["observations"])

@@ -169,3 +169,10 @@ def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_
     assert "8 runs, 0 already finished, 8 would start: 1,200,000 env steps + 80,000 BC updates" in last
     assert "core-hours" in last and len(proc.stdout.strip().splitlines()) == 9
     assert not out.exists()
+
+
+def test_seeds_overrides_a_suites_seed_count(tmp_path):
+    """`--suite gail-gaussian-scale` has 3 seeds x 3 sigmas; `--seeds 1` keeps the grid, one seed."""
+    base = ["run", "--suite", "gail-gaussian-scale", "--preset", "smoke", "--out", str(tmp_path / "s"), "--dry-run"]
+    assert "9 runs, 0 already finished, 9 would start" in run_bench(*base, check=True).stdout
+    assert "3 runs, 0 already finished, 3 would start" in run_bench(*base, "--seeds", "1", check=True).stdout

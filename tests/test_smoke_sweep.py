@@ -5,6 +5,7 @@ would triple CI time for no extra code covered)."""
 import json
 
 import pandas as pd
+import pytest
 
 from algorithms import ALGORITHMS, METHODS
 from benchmark.paths import data_root
@@ -40,6 +41,12 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     assert set(runs.status) == {"ok"} and runs.run_id.is_unique
     assert runs.return_mean.astype(float).notna().all()
     assert runs.normalized_return.astype(float).notna().all()
+    # GW sees only distances within each domain, so GWIL cannot tell shuffled data from clean data:
+    # the same seed gives the same run (rewards agree to ~1e-12: the distances' sums run in another order)
+    gwil = runs[runs.algo == "gwil"].set_index(["env", "noise"]).return_mean.astype(float)
+    for env in ("hopper", "swimmer"):
+        assert gwil[(env, "shuffle")] == pytest.approx(gwil[(env, "none")], rel=1e-6)
+        assert gwil[(env, "normal")] != pytest.approx(gwil[(env, "none")], rel=1e-6)
     report = run_bench("report", "--in", str(out), "--no-state-tsne", check=True)
     table = (out / "report" / "table1.md").read_text()
     cells = 12 * (len(full) + len(variants))  # rows: 2 envs x 6 noises; variants ran one row each
