@@ -19,9 +19,11 @@ Where this follows the original and where it deviates, and why:
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC.
 - deviates: an episode cut by the end of a PPO rollout is coupled on its part inside the rollout.
-- cost: episodes and the expert trajectory longer than `max_points` are subsampled at a fixed
-  stride in time; each step gets its stride representative's reward. GW on 250 x 250 points
-  takes milliseconds, so it does not dominate a run (`bench perf`).
+- cost: episodes longer than `max_points` (100) and the expert trajectory beyond
+  `expert_points` (50) are subsampled at a fixed stride in time; each step gets its stride
+  representative's reward. Early Hopper rollouts hold ~80 short episodes, each one GW solve
+  (about 10 exact-EMD iterations), so the expert side sets the cost: at 250 points GWIL ran at
+  0.2x bare PPO (docs/tuning.md).
 """
 from __future__ import annotations
 
@@ -74,7 +76,7 @@ class GwilRewardModel:
 
     def __init__(self, expert_states: np.ndarray, cfg: dict):
         self.max_points = cfg["max_points"]
-        kept = expert_states[::stride_for(len(expert_states), self.max_points)]
+        kept = expert_states[::stride_for(len(expert_states), cfg["expert_points"])]
         self.expert_distances = normalised_distances(kept)
         self.last_gw: list[float] = []
 

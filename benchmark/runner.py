@@ -19,6 +19,7 @@ from typing import Any, Callable
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from algorithms import get_algorithm
 from benchmark.atomic import publish_dir, write_json
@@ -104,10 +105,13 @@ class RunContext:
 
 
 def seed_everything(seed: int) -> None:
+    """Seeds every generator and pins one thread for torch and for numpy's BLAS: parallel runs
+    share the cores, and oversubscribed BLAS threads slowed GWIL's GW solves up to tenfold."""
     random.seed(seed)
     np.random.seed(seed)
     torch.manual_seed(seed)
     torch.set_num_threads(1)
+    threadpool_limits(1)
 
 
 def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:

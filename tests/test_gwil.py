@@ -55,7 +55,7 @@ def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos):
              "segment_ids": np.repeat([0, 1], [120, 80])}
     out = {}
     for noise, d in demos.items():
-        model = GwilRewardModel(d.episodes[0].states[1:], {"max_points": 250})
+        model = GwilRewardModel(d.episodes[0].states[1:], {"max_points": 250, "expert_points": 250})
         out[noise] = (model.rewards(batch), model.expert_distances)
     assert not np.allclose(demos["none"].episodes[0].states, demos["shuffle"].episodes[0].states)
     np.testing.assert_allclose(out["shuffle"][1], out["none"][1], atol=1e-12)

@@ -1,11 +1,12 @@
 # GWIL (Fickinger et al. 2021). The coupling's settings are the original's (distances normalised
-# by their max, uniform marginals, square loss, one expert trajectory); `max_points` is ours: the
-# stride subsampling that keeps GW to milliseconds per episode (docs: algorithms/gwil.py).
+# by their max, uniform marginals, square loss, one expert trajectory); `max_points` and
+# `expert_points` are ours: the stride subsampling that keeps GW cheap (docs/tuning.md).
 # `sac` is for the gwil-sac variant only: SB3's SAC defaults (the original used SAC with
 # (256, 256) networks), learning_starts capped at a quarter of the budget so small budgets train.
 default:
   expert_episode: 0
-  max_points: 250
+  max_points: 100  # an imitator episode is coupled on at most this many states (stride in time)
+  expert_points: 50  # and the expert trajectory on this many
   sac:
     hidden: [256, 256]
     activation: relu

@@ -52,7 +52,7 @@ def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | Non
     policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
                      "activation_fn": ACTIVATIONS[ppo_cfg["activation"]]}
     return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
-               tensorboard_log=tensorboard_log, **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
+                     tensorboard_log=tensorboard_log, **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
 
 
 def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecNormalize]:
