@@ -20,7 +20,17 @@ def add_commands(sub) -> None:
     r.add_argument("--preset", default="quick", help="smoke | quick | paper (default quick)")
     r.add_argument("--steps", type=int, help="override the preset's budget")
     r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    r.add_argument("--backend", default="local")
+    r.add_argument("--backend", default="local",
+                   help="local (a process pool) | ray (Ray tasks) | slurm (a submitit job array); default local")
+    r.add_argument("--address", help="ray: join this cluster (auto, or HOST:PORT) instead of starting a "
+                   "local Ray with --workers CPUs")
+    r.add_argument("--partition", help="slurm: the partition to submit to (default: the cluster's)")
+    r.add_argument("--time-limit", type=int, help="slurm: minutes per job (default 240); a job that runs "
+                   "out of time is requeued and its run starts over")
+    r.add_argument("--cpus-per-task", type=int, help="slurm: CPUs per job (default 1)")
+    r.add_argument("--array-parallelism", type=int,
+                   help="slurm: jobs of the array running at once (default --workers). "
+                   "BENCH_SUBMITIT_CLUSTER=local runs the jobs as local processes instead")
     r.add_argument("--out", type=Path, help="store folder (default results/<suite or sweep>-<preset>)")
     r.add_argument("--dry-run", action="store_true",
                    help="list the runs that would start and their estimated cost; run nothing")
@@ -92,10 +102,14 @@ def cmd_perf(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from benchmark.executors import BACKEND_OPTIONS, check_backend
     from benchmark.presets import get_preset
     from benchmark.suites import get_suite
     from benchmark.sweep import grid_specs, make_grid, run_sweep
 
+    flags = dict.fromkeys(name for names in BACKEND_OPTIONS.values() for name in names)
+    options = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
+    check_backend(args.backend, options)
     get_preset(args.preset)
     if args.suite:
         if args.algo or args.env:
@@ -110,9 +124,9 @@ def cmd_run(args) -> int:
     specs = grid_specs(grid, args.preset, args.steps)
     if args.dry_run:
         from benchmark.sweep import dry_run
-        print(dry_run(specs, out.resolve(), args.workers))
+        print(dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers)))
         return 0
-    return run_sweep(specs, out.resolve(), args.workers, args.backend)
+    return run_sweep(specs, out.resolve(), args.workers, args.backend, options)
 
 
 COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report}

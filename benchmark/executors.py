@@ -1,17 +1,26 @@
 """Executors run specs and yield their results as they finish. The runner never changes with them.
 
 `LocalExecutor` is a process pool of W workers with one torch thread each (W = 1 runs in-process).
-A cluster engine is another class with the same `run` method.
+`--backend ray` (benchmark/ray_executor.py) and `--backend slurm` (benchmark/slurm_executor.py)
+are the same `run` over a cluster; they are imported only when chosen, so a missing optional
+extra fails only then, with one line saying what to install.
 """
 from __future__ import annotations
 
 import multiprocessing
+import os
+import shutil
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict
 from pathlib import Path
-from typing import Iterator, Protocol
+from typing import Any, Callable, Iterator, Protocol
 
+from benchmark.atomic import publish_dir, write_json
+from benchmark.errors import UserError, unknown
 from benchmark.runner import run_one
 from benchmark.spec import RunSpec
+from benchmark.versions import git_commit, package_versions
 
 
 class Executor(Protocol):
@@ -43,4 +52,90 @@ class LocalExecutor:
                 yield future.result()
 
 
-BACKENDS = {"local": LocalExecutor}
+# --- helpers for executors whose driver writes the store ------------------------------------------
+
+def _staging(spec: RunSpec, out_dir: Path) -> Path:
+    """`.staging/<run_id>.<driver pid>`: the name `remove_stale_staging` keeps while this sweep lives."""
+    staging = out_dir / ".staging" / f"{spec.run_id}.{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    return staging
+
+
+def publish_files(spec: RunSpec, out_dir: Path, files: dict[str, bytes]) -> None:
+    """Write a run folder that came back from a worker ({relative path: bytes}) and publish it as
+    `runs/<id>/` in one rename, exactly as `run_one` publishes its own."""
+    staging = _staging(spec, out_dir)
+    for relative, data in files.items():
+        path = staging / relative
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data)
+    publish_dir(staging, out_dir / "runs" / spec.run_id)
+
+
+def record_failure(spec: RunSpec, out_dir: Path, error: str, wall_s: float) -> dict[str, Any]:
+    """Publish a failed run for a worker that died (so it never returned a result): config.json and
+    result.json with the keys `run_one` writes for a failed run; a rerun retries it."""
+    staging = _staging(spec, out_dir)
+    write_json(staging / "config.json", {"run_id": spec.run_id, "spec": asdict(spec),
+                                         "git_commit": git_commit(), "versions": package_versions()})
+    result: dict[str, Any] = {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env,
+                              "noise": spec.noise, "seed": spec.seed, "preset": spec.preset,
+                              "budget": spec.budget, "budget_unit": spec.budget_unit,
+                              "status": "failed", "error": error.splitlines()[0] if error else "failed",
+                              "wall_s": round(wall_s, 2)}
+    write_json(staging / "result.json", result)
+    (staging / "log.txt").write_text(f"{time.strftime('%H:%M:%S')} worker lost: {error}\n")
+    publish_dir(staging, out_dir / "runs" / spec.run_id)
+    return result
+
+
+# --- the registry --------------------------------------------------------------------------------
+
+def _ray(workers: int, **options: Any) -> Executor:
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        raise UserError("--backend ray needs Ray: pip install -e '.[ray]'") from None
+    from benchmark.ray_executor import RayExecutor
+    return RayExecutor(workers, **options)
+
+
+def _slurm(workers: int, **options: Any) -> Executor:
+    try:
+        import submitit  # noqa: F401
+    except ImportError:
+        raise UserError("--backend slurm needs submitit: pip install -e '.[slurm]'") from None
+    from benchmark.slurm_executor import SlurmExecutor
+    return SlurmExecutor(workers, **options)
+
+
+BACKENDS: dict[str, Callable[..., Executor]] = {"local": LocalExecutor, "ray": _ray, "slurm": _slurm}
+
+# the `bench run` options each backend takes (flag --a-b is option a_b)
+BACKEND_OPTIONS: dict[str, tuple[str, ...]] = {
+    "local": (),
+    "ray": ("address",),
+    "slurm": ("partition", "time_limit", "cpus_per_task", "array_parallelism"),
+}
+
+
+def check_backend(backend: str, options: dict[str, Any]) -> None:
+    """Reject an unknown backend, or another backend's option, before anything is created."""
+    if backend not in BACKENDS:
+        raise unknown("backend", backend, BACKENDS)
+    for name, value in options.items():
+        flag = "--" + name.replace("_", "-")
+        if name not in BACKEND_OPTIONS[backend]:
+            owner = next(b for b, names in BACKEND_OPTIONS.items() if name in names)
+            raise UserError(f"{flag} works with --backend {owner} only, not --backend {backend}")
+        if isinstance(value, int) and value < 1:
+            raise UserError(f"{flag} must be at least 1, got {value}")
+        if isinstance(value, str) and not value.strip():
+            raise UserError(f"{flag} must not be empty")
+
+
+def make_executor(backend: str, workers: int, options: dict[str, Any] | None = None) -> Executor:
+    options = {k: v for k, v in (options or {}).items() if v is not None}
+    check_backend(backend, options)
+    return BACKENDS[backend](workers, **options)

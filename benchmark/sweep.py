@@ -11,7 +11,7 @@ from pathlib import Path
 
 from algorithms import ALGORITHMS, METHODS
 from benchmark.errors import UserError, unknown
-from benchmark.executors import BACKENDS
+from benchmark.executors import make_executor
 from benchmark.spec import RunSpec, make_spec
 from benchmark.store import finished_results, write_runs_csv
 from benchmark.tasks import tasks
@@ -109,10 +109,10 @@ def _fmt_eta(seconds: float) -> str:
     return f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else f"{seconds // 60}m{seconds % 60:02d}s"
 
 
-def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local") -> int:
-    """Run what is missing; returns the exit code (0 all ok, 1 some failed)."""
-    if backend not in BACKENDS:
-        raise unknown("backend", backend, BACKENDS)
+def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local",
+              options: dict | None = None) -> int:
+    """Run what is missing on `backend` (with its `options`, e.g. {"address": "auto"} for ray);
+    returns the exit code (0 all ok, 1 some failed)."""
     if workers < 1:
         raise UserError(f"--workers must be at least 1, got {workers}")
     check_writable(out_dir)
@@ -121,14 +121,14 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
     ok_ids = {rid for rid, r in done.items() if r.get("status") == "ok"}
     pending = [s for s in unique if s.run_id not in ok_ids]
     retried = sum(1 for s in pending if s.run_id in done)
+    executor = make_executor(backend, min(workers, max(len(pending), 1)), options)
     print(f"bench run: {len(unique)} runs, {len(unique) - len(pending)} already finished (skipped), "
           f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
-          f"{min(workers, max(len(pending), 1))} workers; store {out_dir}", file=sys.stderr)
+          f"{executor.workers} workers ({backend}); store {out_dir}", file=sys.stderr)
     out_dir.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(out_dir)
     failures: list[dict] = []
     start, finished, run_seconds = time.time(), 0, 0.0
-    executor = BACKENDS[backend](min(workers, max(len(pending), 1)))
     for result in executor.run(pending, out_dir):
         finished += 1
         write_runs_csv(out_dir)
