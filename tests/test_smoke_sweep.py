@@ -30,7 +30,7 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     assert set(METHODS) < set(full)
     proc = run_bench("run", "--algo", ",".join(full), "--env", "hopper,swimmer", "--noise", "all",
                      "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out),
-                     timeout=1800)  # a hang guard: 84 runs take about 5 minutes on 2 idle cores
+                     timeout=1800)  # a hang guard: these 84 runs took 6 minutes on 2 idle cores
     assert proc.returncode == 0, proc.stderr
     proc = run_bench("run", "--algo", ",".join(variants), "--env", "hopper", "--noise", "shuffle",
                      "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out))

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmark.report.load import Results  # noqa: E402
-from benchmark.report.tables import method_order, row_order  # noqa: E402
+from benchmark.report.tables import base_method, method_order, row_order  # noqa: E402
 from benchmark.tasks import tasks  # noqa: E402
 
 plt.rcParams.update({"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 7,
@@ -177,16 +177,16 @@ def ablation_bars(results: Results, out: Path) -> tuple[list[Path], str | None]:
 def gaussian_scale(results: Results, out: Path) -> tuple[list[Path], str | None]:
     from datasets.noise import parse_noise
 
-    runs = results.runs[results.runs.algo == "gail"]
+    runs = results.runs[results.runs.algo.map(base_method) == "gail"]  # 'gail' or 'gail@quick'
     gaussian = runs[np.array([parse_noise(n)[0] == "gaussian" for n in runs.noise], dtype=bool)]
     if gaussian.noise.nunique() < 2:
         return [], "GAIL against Gaussian scale: fewer than two Gaussian scales of GAIL in the results"
     gaussian = gaussian.assign(sigma=gaussian.noise.map(lambda n: parse_noise(n)[1]["sigma"]))
     fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.2))
-    for i, (env, sub) in enumerate(gaussian.groupby("env")):
+    for i, ((env, algo), sub) in enumerate(gaussian.groupby(["env", "algo"])):
         stats = sub.groupby("sigma").normalized_return.agg(["mean", "std", "count"]).reset_index()
-        ax.errorbar(stats.sigma, stats["mean"], yerr=stats["std"], marker="o", ms=3, lw=1, capsize=2,
-                    color=f"C{i}", label=f"{env} (n={stats['count'].max()} seeds)")
+        ax.errorbar(stats.sigma, stats["mean"], yerr=stats["std"].fillna(0), marker="o", ms=3, lw=1,
+                    capsize=2, color=f"C{i}", label=f"{env} {algo} (n={stats['count'].max()} seeds)")
     ax.set_xlabel("Gaussian noise sigma")
     ax.set_ylabel("normalised score")
     ax.set_title("GAIL under Gaussian noise of growing scale (Prop. 4.1)")
