@@ -31,11 +31,12 @@ class Algorithm:
     def config(self, env: str) -> dict[str, Any]:
         """The resolved settings for `env`: defaults, then the env's overrides, then the variant's.
 
-        Online methods also get the shared PPO settings for `env` under the key `ppo`.
+        Online methods also get the shared PPO settings for `env` under the key `ppo`, updated
+        with the method's own `ppo:` section where its file has one (a per-method tuning).
         """
         config = env_settings(self.config_file, env)
         if not self.offline:
-            config["ppo"] = env_settings("ppo.yaml", env)
+            config["ppo"] = {**env_settings("ppo.yaml", env), **(config.get("ppo") or {})}
         return {**config, **dict(self.overrides)}
 
 

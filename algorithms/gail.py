@@ -9,16 +9,18 @@ import torch
 
 from algorithms.base import Algorithm
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor,
-                                         discriminator_loss, reward_from_logits, sample_rows)
+                                         discriminator_loss, interpolate_gradient_penalty,
+                                         reward_from_logits, sample_rows)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 
 
 class GailRewardModel:
     def __init__(self, expert: dict[str, np.ndarray], cfg: dict, seed: int):
-        self.expert_x = self._inputs(expert)
-        self.norm = Standardizer(self.expert_x)
-        self.disc = Discriminator(self.expert_x.shape[1], cfg["hidden"])
+        expert_x = self._inputs(expert)
+        self.norm = Standardizer(expert_x)
+        self.expert_z = self.norm(expert_x)  # standardised once: the discriminator's input space
+        self.disc = Discriminator(expert_x.shape[1], cfg["hidden"])
         self.opt = torch.optim.Adam(self.disc.parameters(), lr=cfg["learning_rate"])
         self.cfg = cfg
         self.generator = torch.Generator().manual_seed(seed)
@@ -35,19 +37,21 @@ class GailRewardModel:
             return reward_from_logits(self.logits(self._inputs(batch))).numpy()
 
     def update(self, batch: Batch, progress: float) -> dict[str, float]:
-        imitator_x = self._inputs(batch)
-        stats = {"disc_loss": 0.0, "disc_acc_expert": 0.0, "disc_acc_imitator": 0.0}
+        imitator_x = self.norm(self._inputs(batch))
+        keys = ("disc_loss", "disc_acc_expert", "disc_acc_imitator", "disc_grad_penalty")
+        stats = dict.fromkeys(keys, 0.0)
         n = self.cfg["updates_per_round"]
         for _ in range(n):
-            e = self.logits(self.expert_x[sample_rows(len(self.expert_x), self.cfg["batch_size"], self.generator)])
-            i = self.logits(imitator_x[sample_rows(len(imitator_x), self.cfg["batch_size"], self.generator)])
+            e_x = self.expert_z[sample_rows(len(self.expert_z), self.cfg["batch_size"], self.generator)]
+            i_x = imitator_x[sample_rows(len(imitator_x), self.cfg["batch_size"], self.generator)]
+            e, i = self.disc(e_x), self.disc(i_x)
             loss = discriminator_loss(e, i)
+            penalty = interpolate_gradient_penalty(self.disc, e_x, i_x, self.generator, target=0.0)
             self.opt.zero_grad()
-            loss.backward()
+            (loss + self.cfg["gradient_penalty"] * penalty).backward()
             self.opt.step()
-            stats["disc_loss"] += loss.item() / n
-            stats["disc_acc_expert"] += accuracy(e, 1) / n
-            stats["disc_acc_imitator"] += accuracy(i, 0) / n
+            for key, value in zip(keys, (loss.item(), accuracy(e, 1), accuracy(i, 0), penalty.item())):
+                stats[key] += value / n
         return stats
 
 

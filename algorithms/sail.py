@@ -37,7 +37,8 @@ from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
 from algorithms.base import Algorithm
-from algorithms.core.adversarial import Discriminator, Standardizer, as_tensor, sample_rows
+from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor,
+                                         interpolate_gradient_penalty, sample_rows)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
@@ -71,15 +72,6 @@ class NextStateVAE(nn.Module):
 
     def forward(self, s: torch.Tensor) -> torch.Tensor:
         return self.decoder(self.encoder(s).chunk(2, dim=-1)[0])
-
-
-def wasserstein_gradient_penalty(critic: nn.Module, real: torch.Tensor, fake: torch.Tensor,
-                                 generator: torch.Generator) -> torch.Tensor:
-    """E[(||grad phi(x)|| - 1)^2] on random interpolates of the two batches (WGAN-GP)."""
-    t = torch.rand(len(real), 1, generator=generator)
-    x = (t * real + (1 - t) * fake).requires_grad_(True)
-    grad, = torch.autograd.grad(critic(x).sum(), x, create_graph=True)
-    return ((grad.norm(dim=-1) - 1) ** 2).mean()
 
 
 class SailRewardModel:
@@ -159,7 +151,8 @@ class SailRewardModel:
             e = self.expert_s2[sample_rows(len(self.expert_s2), cfg["batch_size"], self.generator)]
             i = imitator[sample_rows(len(imitator), cfg["batch_size"], self.generator)]
             gap = self.critic(e).mean() - self.critic(i).mean()
-            loss = -gap + cfg["gradient_penalty"] * wasserstein_gradient_penalty(self.critic, e, i, self.generator)
+            loss = -gap + cfg["gradient_penalty"] * interpolate_gradient_penalty(
+                self.critic, e, i, self.generator, target=1.0)
             self.critic_opt.zero_grad()
             loss.backward()
             self.critic_opt.step()

@@ -3,10 +3,11 @@ and the GAIL discriminator's labels."""
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import torch
 
 from algorithms.base import env_settings
-from algorithms.core.adversarial import discriminator_loss, reward_from_logits
+from algorithms.core.adversarial import discriminator_loss, interpolate_gradient_penalty, reward_from_logits
 from algorithms.core.loop import EvalSchedule, RewardLearningCallback, make_ppo, make_vec_env
 from algorithms.core.reward_model import TrueReward
 from algorithms.gail import GailRewardModel
@@ -69,9 +70,56 @@ def test_gail_discriminator_learns_to_separate_and_rewards_the_expert():
     rng = np.random.default_rng(0)
     expert = {"observations": rng.normal(1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
     imitator = {"observations": rng.normal(-1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
-    cfg = {"hidden": [32, 32], "learning_rate": 1e-3, "updates_per_round": 50, "batch_size": 128}
+    cfg = {"hidden": [32, 32], "learning_rate": 1e-3, "updates_per_round": 50, "batch_size": 128,
+           "gradient_penalty": 0.0}
     model = GailRewardModel(expert, cfg, seed=0)
     stats = model.update(imitator, progress=0.0)
     stats = model.update(imitator, progress=0.1)
     assert stats["disc_acc_expert"] > 0.95 and stats["disc_acc_imitator"] > 0.95
     assert model.rewards(expert).mean() > 5 * model.rewards(imitator).mean()
+
+
+def test_interpolate_gradient_penalty_of_a_linear_function_is_exact():
+    w = torch.tensor([3.0, 4.0])  # ||grad|| = 5 everywhere
+    fn = lambda x: x @ w  # noqa: E731
+    real, fake = torch.randn(64, 2), torch.randn(64, 2)
+    for target, expected in ((1.0, 16.0), (0.0, 25.0)):  # WGAN-GP's (5 - 1)^2; zero-centred 5^2
+        gp = interpolate_gradient_penalty(fn, real, fake, torch.Generator().manual_seed(0), target=target)
+        assert gp.item() == pytest.approx(expected, rel=1e-6)
+
+
+def test_gail_gradient_penalty_keeps_the_reward_from_vanishing_on_separable_data():
+    """Without the penalty the discriminator drives the imitator's reward to ~0 (no signal back to
+    the expert); with it, it still separates the two but the reward stays well above zero."""
+    rng = np.random.default_rng(0)
+    expert = {"observations": rng.normal(1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
+    imitator = {"observations": rng.normal(-1.0, 0.3, size=(2000, 4)), "actions": rng.normal(size=(2000, 2))}
+    floors = {}
+    for penalty in (0.0, 10.0):
+        cfg = {"hidden": [32, 32], "learning_rate": 1e-3, "updates_per_round": 100, "batch_size": 128,
+               "gradient_penalty": penalty}
+        torch.manual_seed(0)
+        model = GailRewardModel(expert, cfg, seed=0)
+        for round_ in range(5):
+            stats = model.update(imitator, progress=round_ / 5)
+        assert stats["disc_acc_expert"] > 0.95 and stats["disc_acc_imitator"] > 0.95
+        floors[penalty] = model.rewards(imitator).mean()
+    assert floors[0.0] < 0.01
+    assert floors[10.0] > 10 * floors[0.0] and floors[10.0] > 0.05
+
+
+def test_a_method_file_can_override_the_shared_ppo_settings():
+    from algorithms import get_algorithm
+    gail, dida = get_algorithm("gail").config("hopper")["ppo"], get_algorithm("dida").config("hopper")["ppo"]
+    assert gail["learning_rate_schedule"] == "linear" and "learning_rate_schedule" not in dida
+    assert {k: v for k, v in gail.items() if k != "learning_rate_schedule"} == dida  # the rest shared
+
+
+def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
+    _, norm = make_vec_env(_short_hopper(), 1, seed=0)
+    cfg = {**env_settings("ppo.yaml", "hopper"), "learning_rate_schedule": "linear"}
+    model = make_ppo(norm, cfg, seed=0)
+    assert [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
+    assert make_ppo(norm, env_settings("ppo.yaml", "hopper"), seed=0).lr_schedule(0.1) == pytest.approx(3e-4)
+    with pytest.raises(ValueError, match="learning_rate_schedule 'cosine'; valid: constant, linear"):
+        make_ppo(norm, {**cfg, "learning_rate_schedule": "cosine"}, seed=0)

@@ -7,7 +7,7 @@ import torch
 
 from algorithms import get_algorithm
 from algorithms.core.loop import make_ppo, make_vec_env
-from algorithms.sail import RegularisedPPO, SailRewardModel, wasserstein_gradient_penalty
+from algorithms.sail import RegularisedPPO, SailRewardModel
 from benchmark.tasks import get_task
 from datasets.prepare import noisy_demonstrations
 
@@ -30,14 +30,6 @@ def hopper_model():
     recorder, norm = make_vec_env(task, 1, seed=0)
     ppo = make_ppo(norm, ppo_cfg, seed=0, ppo_class=RegularisedPPO)
     return model, ppo, norm, task
-
-
-def test_gradient_penalty_of_a_linear_critic_is_exact():
-    w = torch.tensor([3.0, 4.0])  # ||grad|| = 5 everywhere: penalty (5 - 1)^2 = 16
-    critic = lambda x: x @ w  # noqa: E731
-    real, fake = torch.randn(64, 2), torch.randn(64, 2)
-    gp = wasserstein_gradient_penalty(critic, real, fake, torch.Generator().manual_seed(0))
-    assert gp.item() == pytest.approx(16.0, rel=1e-6)
 
 
 def test_next_state_vae_beats_predicting_no_change(hopper_model):

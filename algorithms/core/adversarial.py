@@ -27,6 +27,20 @@ def discriminator_loss(expert_logits: torch.Tensor, imitator_logits: torch.Tenso
                   + F.binary_cross_entropy_with_logits(imitator_logits, torch.zeros_like(imitator_logits)))
 
 
+def interpolate_gradient_penalty(fn: nn.Module, real: torch.Tensor, fake: torch.Tensor,
+                                 generator: torch.Generator, target: float) -> torch.Tensor:
+    """E[(||grad fn(x)|| - target)^2] at random points x between paired rows of the two batches.
+
+    target 1 is WGAN-GP's penalty (Gulrajani et al. 2017, SAIL's critic); target 0 keeps a
+    classifier's logits from growing steep between expert and imitator data (Thanh-Tung et al.
+    2019), so the GAIL reward -log(1 - D) cannot vanish on states the expert did not visit.
+    """
+    t = torch.rand(len(real), 1, generator=generator)
+    x = (t * real + (1 - t) * fake).requires_grad_(True)
+    grad, = torch.autograd.grad(fn(x).sum(), x, create_graph=True)
+    return ((grad.norm(dim=-1) - target) ** 2).mean()
+
+
 def accuracy(logits: torch.Tensor, label: int) -> float:
     return float(((logits > 0) == bool(label)).float().mean())
 

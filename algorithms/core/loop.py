@@ -15,7 +15,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.running_mean_std import RunningMeanStd
-from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from algorithms.core.recorder import TransitionRecorder
@@ -23,8 +23,9 @@ from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
 from benchmark.errors import NonFiniteError
 
-PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
-            "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
+PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
+            "vf_coef", "max_grad_norm")
+LEARNING_RATE_SCHEDULES = ("constant", "linear")
 
 
 class ReturnScaler:
@@ -46,13 +47,23 @@ class ReturnScaler:
         return rewards / np.sqrt(self.stats.var + 1e-8)
 
 
+def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
+    """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the budget's end."""
+    schedule = ppo_cfg.get("learning_rate_schedule", "constant")
+    if schedule not in LEARNING_RATE_SCHEDULES:
+        raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {', '.join(LEARNING_RATE_SCHEDULES)}")
+    rate = ppo_cfg["learning_rate"]
+    return LinearSchedule(rate, 0.0, 1.0) if schedule == "linear" else rate
+
+
 def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None,
              ppo_class: type[PPO] = PPO) -> PPO:
     """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO)."""
     policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
                      "activation_fn": ACTIVATIONS[ppo_cfg["activation"]]}
     return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
-                     tensorboard_log=tensorboard_log, **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
+                     tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
+                     **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
 
 
 def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecNormalize]:
