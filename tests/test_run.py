@@ -88,6 +88,51 @@ def test_kill_9_mid_sweep_then_rerun_completes_exactly_the_missing(tiny_root, tm
     assert not (out / ".staging").exists()
 
 
+def _children(pid: int) -> list[int]:
+    kids = []
+    for stat in os.listdir("/proc"):
+        if stat.isdigit():
+            try:
+                fields = open(f"/proc/{stat}/stat").read().rpartition(")")[2].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                kids.append(int(stat))
+    return kids
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (a container's init may never reap an orphan)."""
+    try:
+        return open(f"/proc/{pid}/stat").read().rpartition(")")[2].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="reads the process table from /proc")
+def test_pool_workers_exit_when_their_sweep_is_killed(tiny_root, tmp_path):
+    out = tmp_path / "store"
+    args = [sys.executable, "-m", "benchmark.cli", "run", "--algo", "bc", "--env", "hopper",
+            "--noise", "none,shuffle,normal", "--seeds", "4", "--out", str(out), "--steps", "1500",
+            "--preset", "smoke", "--workers", "2"]
+    env = {**os.environ, "BENCH_DATA_ROOT": str(tiny_root)}
+    proc = subprocess.Popen(args, env=env, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "runs.csv").exists():
+        time.sleep(0.05)
+    workers = [pid for pid in _children(proc.pid) if _running(pid)]
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert len(workers) >= 2, "the pool's workers should have been running"
+    deadline = time.time() + 10
+    while time.time() < deadline and any(_running(pid) for pid in workers):
+        time.sleep(0.1)
+    assert not any(_running(pid) for pid in workers), "workers outlived their sweep"
+    published = sorted(p.name for p in (out / "runs").iterdir())
+    time.sleep(2)  # nothing left to publish the queued runs
+    assert sorted(p.name for p in (out / "runs").iterdir()) == published and len(published) < 12
+
+
 def _boom(ctx):
     raise RuntimeError("deliberate failure")
 
