@@ -12,7 +12,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from algorithms.core.loop import EvalSchedule
+from algorithms.core.loop import EvalSchedule, relabel_and_learn
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
 
@@ -41,11 +41,10 @@ class EpisodeRelabelCallback(BaseCallback):
                    "next_observations": buffer.next_observations[rows, 0],
                    "true_rewards": buffer.rewards[rows, 0].astype(np.float64),
                    "dones": buffer.dones[rows, 0].astype(bool), "segment_ids": np.zeros(n, dtype=np.int64)}
-        learned = np.asarray(self.reward_model.rewards(episode), dtype=np.float32)
+        learned, diagnostics = relabel_and_learn(self.reward_model, episode, self.num_timesteps, self.budget)
         buffer.rewards[rows, 0] = learned
-        update = self.reward_model.update(episode, progress=min(1.0, self.num_timesteps / self.budget))
-        self.diagnostics = {**update, "learned_reward_mean": float(learned.mean()),
-                            "train_true_return": float(episode["true_rewards"].sum()), "episode_length": float(n)}
+        self.diagnostics = {**diagnostics, "train_true_return": float(episode["true_rewards"].sum()),
+                            "episode_length": float(n)}
 
 
 def train_gwil_sac(ctx, reward_model: RewardModel) -> None:

@@ -9,19 +9,16 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-import shutil
 import threading
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable, Iterator, Protocol
 
 from benchmark.atomic import publish_dir, write_json
 from benchmark.errors import UserError, unknown
-from benchmark.runner import run_one
+from benchmark.runner import base_result, run_config, run_one, staging_folder
 from benchmark.spec import RunSpec
-from benchmark.versions import git_commit, package_versions
 
 
 class Executor(Protocol):
@@ -64,18 +61,10 @@ class LocalExecutor:
 
 # --- helpers for executors whose driver writes the store ------------------------------------------
 
-def _staging(spec: RunSpec, out_dir: Path) -> Path:
-    """`.staging/<run_id>.<driver pid>`: the name `remove_stale_staging` keeps while this sweep lives."""
-    staging = out_dir / ".staging" / f"{spec.run_id}.{os.getpid()}"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir(parents=True)
-    return staging
-
-
 def publish_files(spec: RunSpec, out_dir: Path, files: dict[str, bytes]) -> None:
     """Write a run folder that came back from a worker ({relative path: bytes}) and publish it as
     `runs/<id>/` in one rename, exactly as `run_one` publishes its own."""
-    staging = _staging(spec, out_dir)
+    staging = staging_folder(spec, out_dir)
     for relative, data in files.items():
         path = staging / relative
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -86,14 +75,10 @@ def publish_files(spec: RunSpec, out_dir: Path, files: dict[str, bytes]) -> None
 def record_failure(spec: RunSpec, out_dir: Path, error: str, wall_s: float) -> dict[str, Any]:
     """Publish a failed run for a worker that died (so it never returned a result): config.json and
     result.json with the keys `run_one` writes for a failed run; a rerun retries it."""
-    staging = _staging(spec, out_dir)
-    write_json(staging / "config.json", {"run_id": spec.run_id, "spec": asdict(spec),
-                                         "git_commit": git_commit(), "versions": package_versions()})
-    result: dict[str, Any] = {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env,
-                              "noise": spec.noise, "seed": spec.seed, "preset": spec.preset,
-                              "budget": spec.budget, "budget_unit": spec.budget_unit,
-                              "status": "failed", "error": error.splitlines()[0] if error else "failed",
-                              "wall_s": round(wall_s, 2)}
+    staging = staging_folder(spec, out_dir)
+    write_json(staging / "config.json", run_config(spec))
+    result = {**base_result(spec), "status": "failed",
+              "error": error.splitlines()[0] if error else "failed", "wall_s": round(wall_s, 2)}
     write_json(staging / "result.json", result)
     (staging / "log.txt").write_text(f"{time.strftime('%H:%M:%S')} worker lost: {error}\n")
     publish_dir(staging, out_dir / "runs" / spec.run_id)

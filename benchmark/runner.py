@@ -114,20 +114,36 @@ def seed_everything(seed: int) -> None:
     threadpool_limits(1)
 
 
-def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
-    """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row."""
-    final_dir = out_dir / "runs" / spec.run_id
+def staging_folder(spec: RunSpec, out_dir: Path) -> Path:
+    """A fresh `.staging/<run_id>.<pid>`: private to this process, named so that
+    `remove_stale_staging` keeps it while the process lives; published by one rename."""
     staging = out_dir / ".staging" / f"{spec.run_id}.{os.getpid()}"
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
-    write_json(staging / "config.json", {"run_id": spec.run_id, "spec": asdict(spec),
-                                         "git_commit": git_commit(), "versions": package_versions()})
+    return staging
+
+
+def run_config(spec: RunSpec) -> dict[str, Any]:
+    """config.json: the resolved spec and what produced the run."""
+    return {"run_id": spec.run_id, "spec": asdict(spec), "git_commit": git_commit(),
+            "versions": package_versions()}
+
+
+def base_result(spec: RunSpec) -> dict[str, Any]:
+    """The keys of result.json that every run has, whatever its outcome."""
+    return {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env, "noise": spec.noise,
+            "seed": spec.seed, "preset": spec.preset, "budget": spec.budget,
+            "budget_unit": spec.budget_unit}
+
+
+def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
+    """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row."""
+    staging = staging_folder(spec, out_dir)
+    write_json(staging / "config.json", run_config(spec))
     start = time.time()
     seed_everything(spec.seed)
     ctx = None
-    result: dict[str, Any] = {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env,
-                              "noise": spec.noise, "seed": spec.seed, "preset": spec.preset,
-                              "budget": spec.budget, "budget_unit": spec.budget_unit}
+    result = base_result(spec)
     try:
         ctx = RunContext(spec, staging)
         ctx.log(f"start {spec.label} ({spec.preset}, {spec.budget} {spec.budget_unit})")
@@ -151,5 +167,5 @@ def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
     write_json(staging / "result.json", result)
-    publish_dir(staging, final_dir)
+    publish_dir(staging, out_dir / "runs" / spec.run_id)
     return result

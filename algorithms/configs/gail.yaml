@@ -7,6 +7,6 @@ default:
   learning_rate: 3.0e-4
   updates_per_round: 8
   batch_size: 256
-  gradient_penalty: 10.0  # zero-centred, on expert-imitator interpolates
+  gradient_penalty: 1.0  # zero-centred, on expert-imitator interpolates (10 stood still: docs/tuning.md)
   ppo:
     learning_rate_schedule: linear  # 3e-4 down to 0 at the end of the budget

@@ -2,9 +2,9 @@
 from it, and PPO updates on the relabelled rollout. No copy of PPO; no per-method loop.
 
 Order per rollout (DIDA Algorithm 1, lines 6-21): rewards from the current reward model for the
-whole rollout in one batched call; SB3's bootstrap on truncation kept (terminations are not
-bootstrapped); returns and advantages recomputed; then the reward
-model's update; then PPO's own update on the relabelled buffer.
+whole rollout in one batched call; then the reward model's update (it does not touch the rollout
+buffer); SB3's bootstrap on truncation kept (terminations are not bootstrapped); returns and
+advantages recomputed; then PPO's own update on the relabelled buffer.
 """
 from __future__ import annotations
 
@@ -94,6 +94,17 @@ class EvalSchedule:
             self.on_eval(env_steps, dict(diagnostics))
 
 
+def relabel_and_learn(reward_model: RewardModel, batch: dict[str, np.ndarray], env_steps: int,
+                      budget: int) -> tuple[np.ndarray, dict[str, float]]:
+    """The reward model's two calls on one batch, the same for every learner: its rewards (which
+    the policy then trains on), then its own update; returns the rewards and the diagnostics."""
+    learned = np.asarray(reward_model.rewards(batch), dtype=np.float64)
+    if not np.isfinite(learned).all():
+        raise NonFiniteError(f"non-finite learned reward at env step {env_steps}")
+    update = reward_model.update(batch, progress=min(1.0, env_steps / budget))
+    return learned, {**update, "learned_reward_mean": float(learned.mean())}
+
+
 class RewardLearningCallback(BaseCallback):
     """Relabels each rollout with the reward model, updates it, and samples the learning curve."""
 
@@ -120,9 +131,8 @@ class RewardLearningCallback(BaseCallback):
         rollout["segment_ids"] = segment_ids(rollout["dones"])
         n_steps, n_envs = rollout["dones"].shape
         flat = {k: v.reshape(n_steps * n_envs, *v.shape[2:]) for k, v in rollout.items()}
-        learned = np.asarray(self.reward_model.rewards(flat), dtype=np.float64).reshape(n_steps, n_envs)
-        if not np.isfinite(learned).all():
-            raise NonFiniteError(f"non-finite learned reward at env step {self.num_timesteps}")
+        learned, diagnostics = relabel_and_learn(self.reward_model, flat, self.num_timesteps, self.budget)
+        learned = learned.reshape(n_steps, n_envs)
         rewards = self.scaler(learned, rollout["dones"]) if self.scaler else learned
         # SB3 stored true reward + gamma * V(final state) at truncated steps (computed with the
         # observation statistics of that moment); keep its bootstrap term, swap the reward.
@@ -133,9 +143,7 @@ class RewardLearningCallback(BaseCallback):
         with torch.no_grad():
             last_values = policy.predict_values(obs_as_tensor(self.model._last_obs, policy.device))
         buffer.compute_returns_and_advantage(last_values=last_values, dones=self.model._last_episode_starts)
-        update = self.reward_model.update(flat, progress=min(1.0, self.num_timesteps / self.budget))
-        self.diagnostics = {**update, "learned_reward_mean": float(learned.mean()),
-                            **self.recorder.pop_episode_stats()}
+        self.diagnostics = {**diagnostics, **self.recorder.pop_episode_stats()}
 
 
 def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
