@@ -8,6 +8,7 @@ from D_n's accuracy) and DAS (imitator rows drawn by D_n's confusion); TPIL uses
 """
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -16,14 +17,28 @@ import torch.nn.functional as F
 
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor,
                                          discriminator_loss, reward_from_logits)
-from algorithms.core.domain import (adaptive_rate, confusion_distribution, das_mix,
-                                    domain_weight, reverse_gradient)
+from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
+                                    das_mix, domain_weight, noise_accuracy, reverse_gradient)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets.anchor import random_anchor, shuffle_anchor
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
+
+# Settings added after the first runs, with the values that reproduce those runs (the YAML files
+# set every one; docs/dida.md gives the chosen defaults and the figures behind them).
+LEGACY = {"input_scaling": "fixed", "policy_updates_per_round": 1, "policy_minibatch_size": None,
+          "noise_disc_every": 1, "p_acc_timing": "after_update", "adversarial_noise_disc": "updated"}
+CHOICES = {"input_scaling": ("global", "per_buffer", "fixed"), "p_acc_timing": ("before_update", "after_update"),
+           "adversarial_noise_disc": ("previous", "updated")}
+
+
+def setting(cfg: dict, key: str):
+    value = cfg.get(key, LEGACY[key])
+    if key in CHOICES and value not in CHOICES[key]:
+        raise ValueError(f"unknown {key} {value!r}; valid: {', '.join(CHOICES[key])}")
+    return value
 
 
 class DomainAdversarialRewardModel:
@@ -35,7 +50,14 @@ class DomainAdversarialRewardModel:
         if len(self.anchor[0]) != len(self.expert[0]):
             raise ValueError("the anchor buffer must have one row per noisy expert transition")
         obs_dim = self.expert[0].shape[1]
-        self.norm = Standardizer(expert["observations"])  # one fixed transform for every domain
+        # `fixed`: the noisy expert's per-dimension mean and std, for every domain; `global`: its
+        # one mean and one std over all entries, for every domain (unchanged by a permutation of
+        # the dimensions); `per_buffer`: `fixed` for the noisy buffers (expert, anchor), the
+        # imitator by the running per-dimension statistics of its own rollouts
+        self.scaling = setting(cfg, "input_scaling")
+        self.norm = (ScalarStandardizer(expert["observations"]) if self.scaling == "global"
+                     else Standardizer(expert["observations"]))
+        self.imitator_norm = RunningStandardizer(obs_dim) if self.scaling == "per_buffer" else self.norm
         self.encoder = mlp(obs_dim, cfg["encoder_hidden"], embedding_dim)
         self.policy_disc = Discriminator(2 * embedding_dim, cfg["disc_hidden"])
         self.noise_disc = Discriminator(embedding_dim, cfg["disc_hidden"])
@@ -45,17 +67,24 @@ class DomainAdversarialRewardModel:
         self.generator = torch.Generator().manual_seed(seed)
         self.snapshot_dir = snapshot_dir
         self.round = 0
+        self.policy_steps = 0  # G_f + D_p optimiser steps so far
+        self.noise_steps = 0  # D_n optimiser steps so far
 
-    def embed(self, states: torch.Tensor) -> torch.Tensor:
-        return self.encoder(self.norm(states))
+    def embed(self, states: torch.Tensor, domain: str = "noisy") -> torch.Tensor:
+        """G_f(s) after the input transform of `domain`: "noisy" (expert, anchor) or "imitator"."""
+        if domain not in ("noisy", "imitator"):
+            raise ValueError(f"unknown domain {domain!r}; valid: noisy, imitator")
+        return self.encoder(self.norm(states) if domain == "noisy" else self.imitator_norm(states))
 
-    def pair(self, s: torch.Tensor, s_next: torch.Tensor) -> torch.Tensor:
+    def pair(self, s: torch.Tensor, s_next: torch.Tensor, domain: str = "imitator") -> torch.Tensor:
         """h_t = concat(G_f(s_t), G_f(s_{t+1})), D_p's input."""
-        return torch.cat([self.embed(s), self.embed(s_next)], dim=-1)
+        return torch.cat([self.embed(s, domain), self.embed(s_next, domain)], dim=-1)
 
-    def rewards(self, batch: Batch) -> np.ndarray:
+    def rewards(self, batch: Batch, domain: str = "imitator") -> np.ndarray:
+        """The reward of each transition; `domain` says which input transform its states take
+        (the policy's rollouts are imitator transitions; "noisy" is for diagnostics)."""
         with torch.no_grad():
-            h = self.pair(as_tensor(batch["observations"]), as_tensor(batch["next_observations"]))
+            h = self.pair(as_tensor(batch["observations"]), as_tensor(batch["next_observations"]), domain)
             return reward_from_logits(self.policy_disc(h)).numpy()
 
     def _rows(self, n_total: int, n: int) -> torch.Tensor:
@@ -63,57 +92,121 @@ class DomainAdversarialRewardModel:
             return torch.randperm(n_total, generator=self.generator)[:n]
         return torch.randint(n_total, (n,), generator=self.generator)
 
+    def _minibatches(self, n: int) -> list[torch.Tensor | None]:
+        """K index sets into the round's N rows: one full batch (None) when K = 1 and the size is
+        N or unset, disjoint slices of a permutation when K m <= N, fresh draws otherwise."""
+        k = setting(self.cfg, "policy_updates_per_round")
+        m = setting(self.cfg, "policy_minibatch_size") or n
+        if k == 1 and m >= n:
+            return [None]
+        m = min(m, n)
+        if k * m <= n:
+            perm = torch.randperm(n, generator=self.generator)
+            return [perm[j * m:(j + 1) * m] for j in range(k)]
+        return [torch.randperm(n, generator=self.generator)[:m] for _ in range(k)]
+
+    def noise_disc_due(self) -> bool:
+        """D_n learns on rounds 1, 1 + k, 1 + 2k, ... (k = `noise_disc_every`)."""
+        return (self.round - 1) % setting(self.cfg, "noise_disc_every") == 0
+
     def update(self, batch: Batch, progress: float) -> dict[str, float]:
         cfg, n = self.cfg, self.cfg["batch_size"]
+        imitator_obs = as_tensor(batch["observations"])
+        imitator_next = as_tensor(batch["next_observations"])
+        # what this rollout was paid (the model is unchanged since `rewards`)
+        with torch.no_grad():
+            paid = reward_from_logits(self.policy_disc(self.pair(imitator_obs, imitator_next)))
+        if self.scaling == "per_buffer":
+            self.imitator_norm.update(imitator_obs)
         self.round += 1
         idx = self._rows(len(self.expert[0]), n)  # Algorithm 1 line 4: the same rows of B~_E and B~_A
         s_e, s_e2 = self.expert[0][idx], self.expert[1][idx]
         s_a, s_a2 = self.anchor[0][idx], self.anchor[1][idx]
-        imitator_obs = as_tensor(batch["observations"])
         rows = self._rows(len(imitator_obs), n)
-        s_i, s_i2 = imitator_obs[rows], as_tensor(batch["next_observations"])[rows]
+        s_i, s_i2 = imitator_obs[rows], imitator_next[rows]
+        domains = ("imitator", "imitator", "noisy", "noisy", "noisy", "noisy")
+
+        def embed_all(sel=None):
+            states = (s_i, s_i2, s_e, s_e2, s_a, s_a2)
+            return [self.embed(s if sel is None else s[sel], d) for s, d in zip(states, domains)]
 
         def noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2):
             z = torch.cat([z_i, z_i2, z_e, z_e2, z_a, z_a2])
             labels = torch.cat([torch.zeros(2 * len(z_i)), torch.ones(4 * len(z_e))])
             return z, labels
 
-        # 1. D_n, several updates on fixed embeddings (labels: imitator 0, expert and anchor 1)
+        # 1. D_n (labels: imitator 0, expert and anchor 1) on the round's embeddings, G_f fixed;
+        #    p_acc first on the fresh embeddings, before D_n has seen them
         with torch.no_grad():
-            z_fixed, labels = noise_batch(*(self.embed(s) for s in (s_i, s_i2, s_e, s_e2, s_a, s_a2)))
-        for _ in range(cfg["noise_disc_updates"]):
-            noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_fixed), labels)
-            self.opt_noise.zero_grad()
-            noise_loss.backward()
-            self.opt_noise.step()
+            fresh = embed_all()
+            z_fixed, labels = noise_batch(*fresh)
+            logits_before = self.noise_disc(z_fixed)
+            p_acc_before = noise_accuracy(logits_before, labels)
+            noise_loss = F.binary_cross_entropy_with_logits(logits_before, labels)
+        adversary = self.noise_disc
+        updated = self.noise_disc_due()
+        if updated:
+            if setting(cfg, "adversarial_noise_disc") == "previous":
+                adversary = copy.deepcopy(self.noise_disc).requires_grad_(False)
+            for _ in range(cfg["noise_disc_updates"]):
+                noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_fixed), labels)
+                self.opt_noise.zero_grad()
+                noise_loss.backward()
+                self.opt_noise.step()
+                self.noise_steps += 1
         with torch.no_grad():
-            p_acc = float(((self.noise_disc(z_fixed) > 0).float() == labels).float().mean())
+            p_acc_after = noise_accuracy(self.noise_disc(z_fixed), labels)
+        p_acc = p_acc_before if setting(cfg, "p_acc_timing") == "before_update" else p_acc_after
 
         # 2. SAR and the lambda schedule
         alpha = adaptive_rate(p_acc, cfg["sar_p"], tuple(cfg["alpha_clip"])) if cfg["sar"] else cfg["fixed_alpha"]
         lam = domain_weight(cfg["lambda0"], progress)
 
-        # 3. D_p and G_f, once: L_p on (Z~_E vs Z_mix) + L_n through the gradient reversal layer
-        z_i, z_i2, z_e, z_e2, z_a, z_a2 = (self.embed(s) for s in (s_i, s_i2, s_e, s_e2, s_a, s_a2))
-        h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
-        with torch.no_grad():
-            p_noisy = torch.sigmoid(self.noise_disc(z_i))
-        p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
-        h_mix, chosen = das_mix(h_a, h_i, p_das, alpha, self.generator)
-        e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
-        policy_loss = discriminator_loss(e_logits, mix_logits)
-        z_all, labels = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
-        adversarial_noise_loss = F.binary_cross_entropy_with_logits(
-            self.noise_disc(reverse_gradient(z_all, lam)), labels)
-        self.opt_main.zero_grad()
-        (policy_loss + adversarial_noise_loss).backward()
-        self.opt_main.step()
+        # 3. D_p and G_f, K minibatch steps: L_p on (Z~_E vs Z_mix) + L_n through the gradient
+        #    reversal layer, against D_n after (`updated`) or before (`previous`) its update
+        imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
+        for sel in self._minibatches(n):
+            z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
+            h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
+            with torch.no_grad():
+                p_noisy = torch.sigmoid(self.noise_disc(z_i))
+            p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
+            h_mix, chosen, positions = das_mix(h_a, h_i, p_das, alpha, self.generator, return_positions=True)
+            e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
+            policy_loss = discriminator_loss(e_logits, mix_logits)
+            z_all, labels_mb = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
+            adversarial_noise_loss = F.binary_cross_entropy_with_logits(
+                adversary(reverse_gradient(z_all, lam)), labels_mb)
+            self.opt_main.zero_grad()
+            (policy_loss + adversarial_noise_loss).backward()
+            self.opt_main.step()
+            self.policy_steps += 1
+            with torch.no_grad():
+                from_imitator = torch.zeros(len(h_mix), dtype=torch.bool)
+                from_imitator[positions] = True
+                negative = mix_logits <= 0
+                imitator_hits += float(negative[from_imitator].sum())
+                anchor_hits += float(negative[~from_imitator].sum())
+                imitator_rows += int(from_imitator.sum())
+                anchor_rows += int((~from_imitator).sum())
 
         if self.snapshot_dir is not None and self.round in cfg["snapshot_rounds"]:
             self._snapshot(z_i, z_e, z_a, p_noisy, p_das, chosen)
-        return {"p_acc": p_acc, "alpha": alpha, "lambda": lam, "noise_disc_loss": noise_loss.item(),
+        with torch.no_grad():
+            norm = lambda z: float(z.norm(dim=-1).mean())
+            norm_ratio = norm(fresh[0]) / max(norm(fresh[2]), 1e-12)
+        # D_p's accuracy (calling a row non-expert) on the mix's imitator rows and its anchor rows,
+        # reported only for the rows the round had (alpha N rounds to 0 below alpha = 1 / 2N)
+        split = {**({"policy_disc_acc_imitator": imitator_hits / imitator_rows} if imitator_rows else {}),
+                 **({"policy_disc_acc_anchor": anchor_hits / anchor_rows} if anchor_rows else {})}
+        return {**split, "p_acc": p_acc, "alpha": alpha, "lambda": lam, "noise_disc_loss": noise_loss.item(),
+                "p_acc_before_update": p_acc_before, "p_acc_after_update": p_acc_after,
+                "noise_disc_updated": float(updated),
                 "policy_disc_loss": policy_loss.item(), "policy_disc_acc_expert": accuracy(e_logits, 1),
                 "policy_disc_acc_mix": accuracy(mix_logits, 0),
+                "imitator_reward_mean": float(paid.mean()), "imitator_reward_std": float(paid.std()),
+                # mean ||G_f(s)|| of the imitator's states over the noisy expert's, this round
+                "embedding_norm_ratio": norm_ratio,
                 "imitator_p_noisy_mean": float(p_noisy.mean())}
 
     def _snapshot(self, z_i, z_e, z_a, p_noisy_i, p_das, chosen) -> None:

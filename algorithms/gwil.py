@@ -1,44 +1,95 @@
-"""GWIL (Fickinger et al. 2021, Gromov-Wasserstein imitation learning) on the shared core.
+"""GWIL (Fickinger et al. 2022, Gromov-Wasserstein imitation learning) on the shared core.
 
-Per imitator episode, the Gromov-Wasserstein coupling T between the episode's states and one
-expert episode's (noisy) states, each side's Euclidean distance matrix divided by its maximum,
-uniform marginals, square loss (POT's `ot.gromov.gromov_wasserstein`). GW only compares
-distances *within* each domain, so it never needs the two state spaces to match: a permutation of
-the state's coordinates (shuffle noise) leaves it exactly unchanged, a general matrix does not.
+Per imitator episode, the Gromov-Wasserstein coupling T between the episode's state-action
+points (s_t, a_t) and one expert episode's (noisy states, clean actions), each side's Euclidean
+distance matrix divided by its maximum, uniform marginals, square loss (POT's exact
+`ot.gromov.gromov_wasserstein`). GW only compares distances *within* each domain, so it never
+needs the two state spaces to match: a permutation of the state's coordinates (shuffle noise)
+leaves it exactly unchanged, a general matrix does not.
 
-Step reward (the paper's Eq. 5 up to a constant): the step's share of the GW distance,
-c_i = sum_j T_ij sum_kl (Da_ik - De_jl)^2 T_kl, as r_i = 1 - n c_i.
+Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
+the action block by the expert actions' total std sigma_a (both sides act in the same clean action
+space), weighted by `action_weight` w (1: at the expert's scales the two blocks have the same total
+std). Total std = sqrt of the sum of the coordinates' variances, so a permutation of coordinates
+leaves it unchanged. The expert side's sigma_s is its own trajectory's (a noise that scales the
+states does not change how much the actions weigh); the imitator's is the running total std of all
+imitator states seen so far (updated after each rollout; the first rollout uses its own), a fixed
+unit like the original's raw one: an imitator whose states barely move is seen as barely moving,
+not blown up to the expert's size.
 
-Where this follows the original and where it deviates, and why:
-- follows: distances normalised by their max, uniform marginals, coupling per episode against
-  one expert trajectory (episode `expert_episode` of the noisy demonstrations), reward from the
-  coupling's per-step cost, on states only.
-- deviates: the reward is shifted by +1 (the paper uses -n c_i). With the distances in [0, 1],
-  n c_i is in [0, 1], so r is in [0, 1]: positive like the core's adversarial reward, so on envs
-  that end early (Hopper) surviving is not penalised; an episode's ranking of steps is unchanged.
+Raw step reward: the step's share of the GW distance, c_i = sum_j T_ij sum_kl (Da_ik - De_jl)^2
+T_kl, as g_i = -n c_i (the paper's Eq. 5 times n: an episode's mean raw reward is minus its GW
+distance, whatever its length).
+
+Standardised reward: r_i = sigmoid((g_i - m) / s), with m, s the mean and std of the raw rewards
+of the last `reward_buffer` steps of earlier rollouts (the first rollout: its own). Why: raw
+rewards are small numbers close together (on Hopper an expert episode's mean is about -0.02, one
+standing still -0.07 to -0.08, steps within an episode spread by 0.01-0.03), so a constant that
+keeps them positive (the former 1 + g) is a survival bonus that drowns them: an expert episode
+earned 990.8, standing ones 977.5-982.5 (-0.8 to -1.3%), and PPO learned to stand. Standardising over recent
+imitator steps (as the original standardises over its replay buffer) makes their spread the unit.
+The sigmoid then maps z to (0, 1): every step survived still earns a positive reward (on Hopper,
+which ends when the agent falls and whose expert never falls, a reward negative for half the steps,
+as the original's z, teaches the agent to fall), but a step 2 std better than the buffer earns
+~0.9 and one 2 std worse ~0.1. Measured (tests/test_gwil.py's episodes: demonstration 1 against
+demonstration 0, 1,000 steps standing on demonstration 0's first state and action with a tiny
+drift): with the two in one first rollout the expert episode earns 692-704, the standing one
+307-323 (2.1-2.3x); after a rollout of standing episodes (the imitator stuck) 721-765 against
+385-428 (1.8-1.9x); after a rollout of random-policy episodes 611 against 72. Sigmoid rather
+than z + a constant: bounded, and no second constant (the survival bonus) to tune.
+
+Episodes are coupled whole. An episode cut by the end of a rollout is carried to the next rollout
+per env (`env_ids`, `dones`): its states and actions so far are kept, and in the next rollout its
+piece is coupled as part of the whole episode so far (carry + piece). So:
+- the piece an episode has in the rollout where it starts (or any piece before its last) gets the
+  rewards of coupling the episode *so far* (all its steps up to the end of that rollout) against
+  the whole expert trajectory; PPO trains on those, they are never revised. They are biased low:
+  demonstration 1's first 256 steps score a mean raw reward of -0.024, its whole 1,000 -0.017
+  (its first 10: -0.043), still well above standing still (-0.07);
+- its piece in a later rollout gets, row for row, the raw rewards that coupling the whole episode
+  so far gives (carry + piece); in the rollout where it ends, those are the rewards of the
+  complete episode, the ones it would get were it inside one rollout (same model state), and
+  standardisation is a per-step function of the raw reward, so the same holds after it.
+
+Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and deviates, and why:
+- follows: state-action points (`gw_include_actions_*`: true), distances normalised by their max,
+  uniform marginals, exact GW (the README's runs: `gw_entropic=false`), one expert trajectory
+  (episode `expert_episode` of the noisy demonstrations), reward from each step's share of the GW
+  cost, rewards standardised over recent imitator steps (`gw_normalize=true`), complete episodes
+  coupled (the original couples an episode when it ends).
+- deviates: the state and action blocks are scaled (above); the original concatenates raw values,
+  where on Hopper the actions (total std 1.0 against the states' 6.7) would weigh ~2%, and a noise
+  that scales the states would change that share.
+- deviates: the raw reward is -n c_i, not -c_i (so it does not scale with 1 / episode length: with
+  -c_i a short episode's steps would look worse than a long one's for its length alone).
+- deviates: standardised over the last `reward_buffer` steps, not the whole replay buffer (the
+  imitator changes; old episodes say little about the current one), once, when the rollout (with
+  SAC: the episode) is relabelled, with the statistics of earlier rollouts (the original
+  re-standardises its whole buffer at every sample), and mapped through a sigmoid (above).
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
-  budget; `gwil-sac` follows the original with SB3 SAC.
-- deviates: an episode cut by the end of a PPO rollout is coupled on its part inside the rollout.
-- cost: episodes longer than `max_points` (100) and the expert trajectory beyond
-  `expert_points` (50) are subsampled at a fixed stride in time; each step gets its stride
-  representative's reward. Early Hopper rollouts hold ~80 short episodes, each one GW solve
-  (about 10 exact-EMD iterations), so the expert side sets the cost: at 250 points GWIL ran at
-  0.2x bare PPO (docs/tuning.md).
+  budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
+  trained on before it ends (above); with SAC every episode is coupled complete.
+- cost: episodes longer than `max_points` (100) and the expert trajectory beyond `expert_points`
+  (50) are subsampled at a fixed stride in time; each step gets its stride representative's
+  reward. One GW solve per episode piece in a rollout: the finished episodes plus at most one open
+  episode per env (recoupled whole so far, so at most `max_points` points).
 """
 from __future__ import annotations
 
 import numpy as np
 import ot
 from scipy.spatial.distance import cdist
+from scipy.special import expit
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 from algorithms.base import Algorithm
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 
 
-def normalised_distances(states: np.ndarray) -> np.ndarray:
+def normalised_distances(points: np.ndarray) -> np.ndarray:
     """Euclidean distances within one domain, divided by their maximum (all-zero stays zero)."""
-    d = cdist(states, states)
+    d = cdist(points, points)
     top = d.max()
     return d / top if top > 0 else d
 
@@ -60,56 +111,124 @@ def stride_for(n: int, max_points: int) -> int:
     return int(np.ceil(n / max_points))
 
 
-def gw_rewards(states: np.ndarray, expert_distances: np.ndarray, max_points: int) -> tuple[np.ndarray, float]:
-    """Rewards 1 - n c_i of one episode's states against the expert's, and the GW distance."""
-    stride = stride_for(len(states), max_points)
-    kept = states[::stride]
+def total_std(x: np.ndarray) -> float:
+    """sqrt of the summed per-coordinate variances (unchanged by a permutation of coordinates)."""
+    return float(np.sqrt(np.var(x, axis=0).sum()))
+
+
+def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: float,
+                        action_scale: float, action_weight: float) -> np.ndarray:
+    """(s / state_scale, action_weight * a / action_scale) per step; states only at weight 0."""
+    blocks = [states / (state_scale or 1.0)]
+    if action_weight:
+        blocks.append(action_weight * actions / (action_scale or 1.0))
+    return np.hstack(blocks)
+
+
+def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int) -> tuple[np.ndarray, float]:
+    """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance."""
+    stride = stride_for(len(points), max_points)
+    kept = points[::stride]
     da = normalised_distances(kept)
     coupling = gw_coupling(da, expert_distances)
     costs = gw_step_costs(da, expert_distances, coupling)
-    rewards = 1.0 - len(kept) * costs
-    return np.repeat(rewards, stride)[:len(states)], float(costs.sum())
+    return np.repeat(-len(kept) * costs, stride)[:len(points)], float(costs.sum())
+
+
+class RewardStandardiser:
+    """sigmoid((g - mean) / std) with the mean and std of the last `size` raw rewards pushed."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self.recent = np.empty(0)
+
+    def __call__(self, raw: np.ndarray) -> np.ndarray:
+        reference = self.recent if len(self.recent) else raw
+        return expit((raw - reference.mean()) / (reference.std() + 1e-8))
+
+    def push(self, raw: np.ndarray) -> None:
+        self.recent = np.concatenate([self.recent, raw])[-self.size:]
 
 
 class GwilRewardModel:
-    """No learned parameters: the reward of a rollout is a function of its episodes alone."""
+    """No learned parameters: a rollout's raw rewards are a function of its episodes (with their
+    parts from earlier rollouts) and the imitator's state scale; the standardiser and the scale
+    move with `update`, the rollout's rewards use them as they stood before it."""
 
-    def __init__(self, expert_states: np.ndarray, cfg: dict):
-        self.max_points = cfg["max_points"]
-        kept = expert_states[::stride_for(len(expert_states), cfg["expert_points"])]
-        self.expert_distances = normalised_distances(kept)
-        self.last_gw: list[float] = []
+    def __init__(self, expert_states: np.ndarray, expert_actions: np.ndarray, cfg: dict):
+        """expert_states s_0..s_{T-1} (noisy) and the actions a_0..a_{T-1} taken in them."""
+        self.max_points, self.action_weight = cfg["max_points"], cfg["action_weight"]
+        self.action_scale = total_std(expert_actions)
+        points = state_action_points(expert_states, expert_actions, total_std(expert_states),
+                                     self.action_scale, self.action_weight)
+        self.expert_distances = normalised_distances(points[::stride_for(len(points), cfg["expert_points"])])
+        self.standardiser = RewardStandardiser(cfg["reward_buffer"])
+        self.state_stats: RunningMeanStd | None = None
+        self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
+        self._pending: dict = {}
 
-    def rewards(self, batch: Batch) -> np.ndarray:
-        out = np.empty(len(batch["next_observations"]))
-        self.last_gw = []
+    def state_scale(self, batch: Batch) -> float:
+        if self.state_stats is None:
+            return total_std(batch["observations"])
+        return float(np.sqrt(self.state_stats.var.sum()))
+
+    def raw_rewards(self, batch: Batch) -> tuple[np.ndarray, list[float], dict]:
+        """Each row's raw GW reward, each piece's GW distance, and the episodes left open per env."""
+        n = len(batch["actions"])
+        env_ids = np.asarray(batch.get("env_ids", np.zeros(n, dtype=np.int64))).reshape(n)
+        scale = self.state_scale(batch)
+        first_row = {int(e): int(np.argmax(env_ids == e)) for e in np.unique(env_ids)}
+        raw, gws, still_open = np.empty(n), [], {}
         for segment in np.unique(batch["segment_ids"]):
             rows = np.flatnonzero(batch["segment_ids"] == segment)  # in time order
-            out[rows], gw = gw_rewards(batch["next_observations"][rows], self.expert_distances,
-                                       self.max_points)
-            self.last_gw.append(gw)
-        return out
+            env = int(env_ids[rows[0]])
+            states, actions = batch["observations"][rows], batch["actions"][rows]
+            earlier = self.carry.get(env) if rows[0] == first_row[env] else None
+            if earlier is not None:
+                states, actions = np.vstack([earlier[0], states]), np.vstack([earlier[1], actions])
+            points = state_action_points(states, actions, scale, self.action_scale, self.action_weight)
+            rewards, gw = gw_rewards(points, self.expert_distances, self.max_points)
+            raw[rows] = rewards[len(states) - len(rows):]
+            gws.append(gw)
+            if not batch["dones"][rows[-1]]:
+                still_open[env] = (states, actions)
+        return raw, gws, still_open
+
+    def rewards(self, batch: Batch) -> np.ndarray:
+        raw, gws, still_open = self.raw_rewards(batch)
+        self._pending = {"raw": raw, "gw": gws, "open": still_open}
+        return self.standardiser(raw)
 
     def update(self, batch: Batch, progress: float) -> dict[str, float]:
-        return {"gw_distance": float(np.mean(self.last_gw)), "gw_segments": float(len(self.last_gw))}
+        pending = self._pending
+        self.standardiser.push(pending["raw"])
+        self.carry = pending["open"]
+        if self.state_stats is None:
+            self.state_stats = RunningMeanStd(shape=batch["observations"].shape[1:])
+        self.state_stats.update(batch["observations"])
+        return {"gw_distance": float(np.mean(pending["gw"])), "gw_segments": float(len(pending["gw"])),
+                "gw_raw_reward_mean": float(pending["raw"].mean()),
+                "gw_raw_reward_std": float(self.standardiser.recent.std())}
 
 
-def expert_trajectory(ctx) -> np.ndarray:
-    """The (noisy) states s_1..s_T of the one expert episode GWIL imitates."""
-    return ctx.demos.episodes[ctx.config["expert_episode"]].states[1:]
+def expert_trajectory(ctx) -> tuple[np.ndarray, np.ndarray]:
+    """The (noisy) states s_0..s_{T-1} of the one expert episode GWIL imitates, and its actions."""
+    episode = ctx.demos.episodes[ctx.config["expert_episode"]]
+    return episode.states[:-1], episode.actions
 
 
 def train(ctx) -> None:
-    train_with_reward_model(ctx, GwilRewardModel(expert_trajectory(ctx), ctx.config))
+    train_with_reward_model(ctx, GwilRewardModel(*expert_trajectory(ctx), ctx.config))
 
 
 def train_sac(ctx) -> None:
     from algorithms.gwil_sac import train_gwil_sac
-    train_gwil_sac(ctx, GwilRewardModel(expert_trajectory(ctx), ctx.config))
+    train_gwil_sac(ctx, GwilRewardModel(*expert_trajectory(ctx), ctx.config))
 
 
 GWIL_VARIANTS = [
-    Algorithm("gwil", "GWIL: Gromov-Wasserstein coupling of each episode with an expert trajectory, PPO learner",
+    Algorithm("gwil", "GWIL: Gromov-Wasserstein coupling of each episode's state-action points with an "
+              "expert trajectory, PPO learner",
               train, offline=False, config_file="gwil.yaml"),
     Algorithm("gwil-sac", "GWIL with SB3 SAC as in the original (rewards set when an episode ends)",
               train_sac, False, "gwil.yaml", kind="variant"),

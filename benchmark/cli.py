@@ -36,8 +36,18 @@ def cmd_list(args) -> int:
     section("noise types", [(n.name, n.description + ("" if n.in_paper else " [beyond paper]"))
                             for n in NOISES.values()])
     section("anchor buffers", list(ANCHORS.items()))
-    section("algorithms (`--algo all` runs the methods)",
-            [(a.name, f"[{a.kind}] {a.description}") for a in ALGORITHMS.values()])
+    from benchmark.costs import core_seconds
+
+    quick, paper = PRESETS["quick"], PRESETS["paper"]
+
+    def cost(a) -> str:
+        unit = "updates" if a.offline else "env_steps"
+        budget = lambda p: p.offline_updates if a.offline else p.env_steps
+        return (f"~{core_seconds(a.name, budget(quick), unit) / 60:.0f} core-min at quick, "
+                f"~{core_seconds(a.name, budget(paper), unit) / 60:.0f} at paper")
+
+    section("algorithms (`--algo all` runs the methods; cost measured per method, benchmark/costs.py)",
+            [(a.name, f"[{a.kind}] {a.description} ({cost(a)})") for a in ALGORITHMS.values()])
     section("presets", [(p.name, p.summary()) for p in PRESETS.values()])
     section("suites", [(s.name, s.summary()) for s in suites().values()])
     return 0
@@ -86,6 +96,21 @@ def cmd_data(args) -> int:
     return 0
 
 
+def cmd_references(args) -> int:
+    from benchmark.standing import motion_references
+    from benchmark.tasks import get_task
+    from datasets.expert import expert_dir, load_expert
+
+    task = get_task(args.env)
+    if task.standing_pose is None:
+        raise UserError(f"env {task.name!r} has no standing_pose in benchmark/configs/tasks.yaml; add one first")
+    expert = load_expert(task.name).act if (expert_dir(task.name) / "policy.pt").exists() else None
+    print(f"# {task.name}: measured by `bench references` (paste into benchmark/configs/tasks.yaml)")
+    for key, value in motion_references(task, expert).items():
+        print(f"  {key}: {'null' if value is None else value}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="bench", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -109,12 +134,16 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", type=Path, help="output file for --format npz")
     d.add_argument("--force", action="store_true", help="overwrite --out")
 
+    ref = sub.add_parser("references", help="measure an env's standing-policy return and velocity and the "
+                         "expert's velocity (the stand-still references in tasks.yaml)")
+    ref.add_argument("--env", required=True)
+
     from benchmark.commands import add_commands
     add_commands(sub)
     return p
 
 
-COMMANDS = {"list": cmd_list, "expert": cmd_expert, "data": cmd_data}
+COMMANDS = {"list": cmd_list, "expert": cmd_expert, "data": cmd_data, "references": cmd_references}
 
 
 def main(argv: list[str] | None = None) -> int:

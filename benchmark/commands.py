@@ -38,9 +38,19 @@ def add_commands(sub) -> None:
     p = sub.add_parser("perf", help="training throughput of algorithms vs bare SB3 PPO, in one process")
     p.add_argument("--algo", required=True, help="names, comma-separated, or all")
     p.add_argument("--env", default="hopper")
-    p.add_argument("--steps", type=int, default=20480, help="env steps per measurement (default 20480)")
+    p.add_argument("--steps", type=int, help="env steps per measurement (default 20480; 100000 with --whole-run)")
     p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median is reported")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--whole-run", action="store_true",
+                   help="time complete runs (training, reward model, evaluation at --preset's protocol); "
+                   "--steps defaults to 100000 here")
+    p.add_argument("--baseline", action="store_true",
+                   help="with --whole-run: also time each method under the previous shared setting")
+    p.add_argument("--preset", default="quick", help="with --whole-run: the evaluation protocol (default quick)")
+    p.add_argument("--noise", default="none", help="with --whole-run: the demonstrations' noise (default none)")
+    p.add_argument("--save-costs", action="store_true",
+                   help="with --whole-run: write the measured per-method costs to benchmark/configs/costs.yaml "
+                   "(what `bench list` and --dry-run price runs from)")
 
     rp = sub.add_parser("report", help="tables, statistics and figures from results folders (never trains)")
     rp.add_argument("--in", dest="inputs", type=Path, nargs="+", action="extend",
@@ -83,14 +93,21 @@ def cmd_perf(args) -> int:
 
     get_task(args.env)
     algos = list(expand(args.algo, tuple(ALGORITHMS), "algorithm", ALGORITHMS))
+    if args.steps is None:
+        args.steps = 100_000 if args.whole_run else 20_480
     if args.steps < 1:
         raise UserError(f"--steps must be a positive number, got {args.steps}")
     offline = [a for a in algos if ALGORITHMS[a].offline]
-    if offline:
+    if offline and not args.whole_run:
         raise UserError(f"bench perf compares env-step throughput; {', '.join(offline)} is offline "
                         "(it takes no env steps)")
     if args.repeats < 1:
         raise UserError(f"--repeats must be at least 1, got {args.repeats}")
+    for flag in ("baseline", "save_costs"):
+        if getattr(args, flag) and not args.whole_run:
+            raise UserError(f"--{flag.replace('_', '-')} needs --whole-run (it times complete runs)")
+    if args.whole_run:
+        return _whole_run_report(args, algos)
     result = measure(algos, args.env, args.steps, args.repeats)
     if args.json:
         print(json.dumps(result))
@@ -98,6 +115,42 @@ def cmd_perf(args) -> int:
     print(f"bench perf: {args.env}, {args.steps} env steps each, median of {args.repeats}; {machine()}")
     for name, row in result.items():
         print(f"  {name:<20} {row['steps_per_s']:>9.0f} env steps/s   {row['ratio_to_ppo']:.2f}x bare PPO")
+    return 0
+
+
+def _whole_run_report(args, algos: list[str]) -> int:
+    import json
+
+    from benchmark.perf import machine, measure_whole_runs
+    from benchmark.presets import get_preset
+    from datasets.noise import canonical_noise
+
+    preset = get_preset(args.preset)
+    canonical_noise(args.noise)
+    rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline)
+    if args.save_costs:
+        from benchmark.atomic import write_text
+        from benchmark.paths import CONFIG_DIR
+        from benchmark.perf import costs_yaml
+        write_text(CONFIG_DIR / "costs.yaml", costs_yaml(rows, args.env, args.steps, preset.name))
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    print(f"bench perf --whole-run: {args.env}, noise {args.noise}, {args.steps:,} env steps per run with "
+          f"{preset.name}'s evaluation ({preset.evaluations} x {preset.eval_episodes} episodes, final "
+          f"{preset.final_eval_episodes}); {machine()}")
+    print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} {'speed-up':>9}")
+    for name, row in rows.items():
+        if name == "env_random_actions":
+            print(f"  {name:<22} {'':>8} {row['steps_per_s']:>17.0f} {1.0:>10.3f}")
+            continue
+        if row["unit"] == "updates":
+            print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>11.0f} updates/core-s (offline, "
+                  f"{row['core_s_per_1k_updates']:.2f} core-s per 1k updates)")
+            continue
+        speedup = f"{row['speedup']:.2f}x" if "speedup" in row else ""
+        print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>17.0f} {row['ratio_to_env']:>10.3f} "
+              f"{row['core_s_per_100k']:>12.0f} {speedup:>9}")
     return 0
 
 

@@ -1,12 +1,18 @@
-"""`bench perf`: training throughput side by side in one process, as ratios to bare SB3 PPO.
+"""`bench perf`: throughput side by side in one process, on one core.
 
-Rows: raw env steps/s with random actions; bare SB3 PPO with the project's PPO settings for the
-env (same VecNormalize, no callback); then each algorithm's own training, with evaluation
-excluded (the harness's evaluation costs the same for every method). Construction of the env
-and the learner is timed for PPO and the algorithms alike; loading the demonstrations is not.
+Default rows: raw env steps/s with random actions; bare SB3 PPO with the project's PPO settings
+for the env (same VecNormalize, no callback); then each algorithm's own training, with evaluation
+excluded. Construction of the env and the learner is timed for PPO and the algorithms alike;
+loading the demonstrations is not.
+
+`--whole-run` times what a sweep pays: `run_one` end to end (data, training, reward model,
+evaluation at the preset's protocol, result), as env steps per core-second and as a ratio to the
+raw env; `--baseline` also times each method under the previous shared setting (`PREVIOUS_SETTING`)
+in the same process, so the speed-up is one side-by-side number.
 """
 from __future__ import annotations
 
+import dataclasses
 import platform
 import tempfile
 import time
@@ -14,10 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import yaml
 
 from algorithms import get_algorithm
 from algorithms.base import env_settings
-from benchmark.runner import RunContext, seed_everything
+from benchmark.runner import RunContext, run_one, seed_everything
+from benchmark.presets import get_preset
 from benchmark.spec import make_spec
 from benchmark.tasks import get_task
 from datasets.anchor import random_episodes
@@ -93,3 +101,72 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
 
 def machine() -> str:
     return f"{platform.processor() or platform.machine()}, {platform.system()}, torch {torch.__version__}, 1 thread"
+
+
+# The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain
+# Adam, episodes evaluated one after another at batch size 1): what `--baseline` times.
+PREVIOUS_SETTING = {"ppo": {"n_envs": 1, "n_steps": 2048, "batch_size": 64, "learning_rate": 3.0e-4,
+                            "adam_fused": False},  # n_envs and adam_fused are what changed
+                    "side_by_side_eval": False}
+
+
+def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset: str, baseline: bool) -> float:
+    """Wall seconds of one complete run (`run_one`, evaluation included) on one thread; `steps`
+    None: the preset's budget (what an offline method is timed at)."""
+    spec = make_spec(algo, env, noise, 0, preset, steps=steps)
+    if baseline:
+        spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
+                                                                        **PREVIOUS_SETTING["ppo"]}})
+    random_episodes.cache_clear()  # a standalone run: TPIL collects its anchor every time
+    with tempfile.TemporaryDirectory() as folder:
+        start = time.perf_counter()
+        result = run_one(spec, Path(folder),
+                         side_by_side_eval=PREVIOUS_SETTING["side_by_side_eval"] if baseline else True)
+        elapsed = time.perf_counter() - start
+    if result["status"] != "ok":
+        raise RuntimeError(f"{algo} failed during bench perf: {result['error']}")
+    return elapsed
+
+
+def warm_up(env: str) -> None:
+    """Pay the one-time costs of a process (imports, torch's lazy optimiser imports, MuJoCo's model
+    load) before timing, so the first measured row is not charged for them."""
+    bare_ppo_steps_per_s(env, 512)
+
+
+def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, preset: str,
+                       baseline: bool) -> dict[str, dict[str, float]]:
+    """Per method (and per method under the previous setting): wall seconds, budget units per
+    core-second, ratio to the raw env, core-seconds per 100k env steps (per 1k updates offline),
+    and the speed-up over the baseline."""
+    torch.set_num_threads(1)
+    warm_up(env)
+    raw = raw_env_steps_per_s(env, 20_000)
+    rows: dict[str, dict[str, float]] = {"env_random_actions": {"steps_per_s": raw, "ratio_to_env": 1.0}}
+    for algo in algos:
+        offline = get_algorithm(algo).offline
+        budget = get_preset(preset).offline_updates if offline else steps
+        settings = [("", False)] + ([("@baseline", True)] if baseline and not offline else [])
+        for suffix, previous in settings:
+            wall = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous)
+            row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps"}
+            if offline:
+                row["core_s_per_1k_updates"] = wall * 1_000 / budget
+            else:
+                row.update(ratio_to_env=budget / wall / raw, core_s_per_100k=wall * 100_000 / budget)
+            rows[algo + suffix] = row
+        if baseline and not offline:
+            rows[algo]["speedup"] = rows[algo + "@baseline"]["wall_s"] / rows[algo]["wall_s"]
+    return rows
+
+
+def costs_yaml(rows: dict[str, dict[str, float]], env: str, steps: int, preset: str) -> str:
+    """`benchmark/configs/costs.yaml` from a whole-run measurement (`bench perf --save-costs`)."""
+    online = {k: round(v["core_s_per_100k"], 1) for k, v in rows.items()
+              if "core_s_per_100k" in v and not k.endswith("@baseline")}
+    offline = {k: round(v["core_s_per_1k_updates"], 2) for k, v in rows.items() if "core_s_per_1k_updates" in v}
+    header = (f"# Measured by `bench perf --whole-run --save-costs` ({env}, {steps:,} env steps per online run, "
+              f"{preset}'s evaluation protocol; offline methods at {preset}'s budget), one thread.\n"
+              "# Read by benchmark/costs.py: `bench list` and `bench run --dry-run` price runs from it.\n")
+    return header + yaml.safe_dump({"machine": machine(), "core_s_per_100k_env_steps": online,
+                                    "offline_core_s_per_1k_updates": offline}, sort_keys=False)

@@ -9,10 +9,6 @@ import yaml
 from benchmark.errors import unknown
 from benchmark.paths import CONFIG_DIR
 
-# Measured on this project's 2-core machine, one torch thread (README, "Presets and their cost"):
-# the single-core throughput behind the cost estimates of `bench list` and `bench run --dry-run`.
-REFERENCE_ENV_STEPS_PER_S = 500.0  # `bench perf` on Hopper: bare PPO 525, GAIL 536, DIDA 478 env steps/s
-REFERENCE_OFFLINE_UPDATES_PER_S = 300.0  # BC at `quick`: 20,000 updates with evaluation in 72-81 s
 
 
 @dataclass(frozen=True)
@@ -26,10 +22,13 @@ class Preset:
     final_eval_episodes: int
 
     def summary(self) -> str:
-        online_min = self.env_steps / REFERENCE_ENV_STEPS_PER_S / 60
-        offline_min = self.offline_updates / REFERENCE_OFFLINE_UPDATES_PER_S / 60
-        return (f"{self.description}; {self.env_steps:,} env steps (~{online_min:.1f} core-min per "
-                f"online run), {self.offline_updates:,} BC updates (~{offline_min:.1f} core-min), "
+        """The budget and what a run costs, cheapest to dearest online method (benchmark/costs.py)."""
+        from benchmark.costs import core_seconds, online_methods_measured
+
+        online = sorted(core_seconds(a, self.env_steps, "env_steps") / 60 for a in online_methods_measured())
+        offline_min = core_seconds("bc", self.offline_updates, "updates") / 60
+        return (f"{self.description}; {self.env_steps:,} env steps (~{online[0]:.1f}-{online[-1]:.1f} core-min "
+                f"per online run, by method), {self.offline_updates:,} BC updates (~{offline_min:.1f} core-min), "
                 f"{self.evaluations} evals x {self.eval_episodes} episodes, final {self.final_eval_episodes}")
 
 

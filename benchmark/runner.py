@@ -26,6 +26,7 @@ from benchmark.atomic import publish_dir, write_json
 from benchmark.errors import NonFiniteError
 from benchmark.evaluation import evaluate
 from benchmark.spec import RunSpec
+from benchmark.standing import stands_still
 from benchmark.tasks import get_task
 from benchmark.versions import git_commit, package_versions
 from datasets.prepare import noisy_demonstrations
@@ -37,8 +38,9 @@ FINAL_EVAL_SEED = 2_000_000  # final-result episodes, disjoint from the curve's
 class RunContext:
     """What an algorithm may use: data, budget, settings, and hooks to evaluate and log."""
 
-    def __init__(self, spec: RunSpec, folder: Path):
+    def __init__(self, spec: RunSpec, folder: Path, side_by_side_eval: bool = True):
         self.spec = spec
+        self.side_by_side_eval = side_by_side_eval
         self.folder = folder
         self.task = get_task(spec.env)
         self.config: dict[str, Any] = spec.config
@@ -67,10 +69,11 @@ class RunContext:
                  **diagnostics: float) -> dict[str, float]:
         """One point of the learning curve: evaluate `act` and record it with the diagnostics."""
         seed = EVAL_SEED + 1000 * self.spec.seed
-        result = evaluate(act, self.task, self.spec.eval_episodes, seed)
+        result = evaluate(act, self.task, self.spec.eval_episodes, seed, self.side_by_side_eval)
         row = {"env_steps": env_steps, "updates": updates, "return_mean": result["return_mean"],
-               "return_std": result["return_std"], "length_mean": result["length_mean"], **diagnostics}
-        bad = [k for k, v in row.items() if not math.isfinite(float(v))]
+               "return_std": result["return_std"], "length_mean": result["length_mean"],
+               "forward_velocity": result["forward_velocity"], **diagnostics}
+        bad = [k for k, v in row.items() if not math.isfinite(float(v)) and k != "forward_velocity"]
         if bad:
             raise NonFiniteError(f"non-finite {', '.join(bad)} at {self.spec.budget_unit} "
                                  f"{env_steps or updates}")
@@ -87,7 +90,7 @@ class RunContext:
     def finish(self, act: Callable[[np.ndarray], np.ndarray]) -> None:
         """The final result: the trained policy evaluated on more episodes, on unseen start states."""
         self.final = evaluate(act, self.task, self.spec.final_eval_episodes,
-                              FINAL_EVAL_SEED + 1000 * self.spec.seed)
+                              FINAL_EVAL_SEED + 1000 * self.spec.seed, self.side_by_side_eval)
         if not math.isfinite(self.final["return_mean"]):
             raise NonFiniteError("non-finite final return")
 
@@ -136,8 +139,9 @@ def base_result(spec: RunSpec) -> dict[str, Any]:
             "budget_unit": spec.budget_unit}
 
 
-def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
-    """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row."""
+def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dict[str, Any]:
+    """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row.
+    (`side_by_side_eval=False`: the previous evaluation's cost, for `bench perf --baseline` only.)"""
     staging = staging_folder(spec, out_dir)
     write_json(staging / "config.json", run_config(spec))
     start = time.time()
@@ -145,7 +149,7 @@ def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
     ctx = None
     result = base_result(spec)
     try:
-        ctx = RunContext(spec, staging)
+        ctx = RunContext(spec, staging, side_by_side_eval)
         ctx.log(f"start {spec.label} ({spec.preset}, {spec.budget} {spec.budget_unit})")
         get_algorithm(spec.algo).train(ctx)
         if ctx.final is None:
@@ -156,8 +160,12 @@ def run_one(spec: RunSpec, out_dir: Path) -> dict[str, Any]:
         result.update(status="ok", error="", return_mean=ctx.final["return_mean"],
                       return_std=ctx.final["return_std"], length_mean=ctx.final["length_mean"],
                       best_return=best, normalized_return=task.normalize(ctx.final["return_mean"]),
-                      best_normalized_return=task.normalize(best), env_steps=int(env_steps))
-        ctx.log(f"done: final return {result['return_mean']:.1f} +- {result['return_std']:.1f}")
+                      best_normalized_return=task.normalize(best), env_steps=int(env_steps),
+                      forward_displacement=ctx.final["forward_displacement"],
+                      forward_velocity=ctx.final["forward_velocity"],
+                      stands_still=stands_still(task, ctx.final))
+        ctx.log(f"done: final return {result['return_mean']:.1f} +- {result['return_std']:.1f}, forward "
+                f"velocity {result['forward_velocity']:.3f} m/s" + (" (stands still)" if result["stands_still"] else ""))
     except Exception as e:  # a failed run is a result, not a crash of the sweep
         message = f"{type(e).__name__}: {e}".splitlines()[0]
         result.update(status="failed", error=message)

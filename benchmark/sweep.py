@@ -53,21 +53,28 @@ def grid_specs(grid: Grid, preset: str, steps: int | None) -> list[RunSpec]:
 
 
 def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
-    """What a sweep would run and what it would cost, from the reference throughputs measured on
-    this project's machine (`benchmark/presets.py`; `bench perf` measures yours)."""
-    from benchmark.presets import REFERENCE_ENV_STEPS_PER_S, REFERENCE_OFFLINE_UPDATES_PER_S
+    """What a sweep would run and what it would cost, each run priced from its method's measured
+    whole-run throughput (`benchmark/costs.py`; `bench perf --whole-run` measures yours)."""
+    from benchmark.costs import core_seconds, measured_on
 
     unique = list({s.run_id: s for s in specs}.values())
     done = finished_results(out_dir) if out_dir.exists() else {}
     pending = [s for s in unique if done.get(s.run_id, {}).get("status") != "ok"]
     env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
-    core_h = (env_steps / REFERENCE_ENV_STEPS_PER_S + updates / REFERENCE_OFFLINE_UPDATES_PER_S) / 3600
-    lines = [f"  {s.run_id}  {s.label}  {s.budget:,} {s.budget_unit}" for s in pending]
+    cost = {s.run_id: core_seconds(s.algo, s.budget, s.budget_unit) for s in pending}
+    lines = [f"  {s.run_id}  {s.label}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
+             for s in pending]
+    per_algo: dict[str, float] = {}
+    for s in pending:
+        per_algo[s.algo] = per_algo.get(s.algo, 0.0) + cost[s.run_id]
+    if per_algo:
+        lines.append("  per method: " + ", ".join(f"{a} {c / 3600:.1f} core-h" for a, c in sorted(per_algo.items())))
+    core_h = sum(cost.values()) / 3600
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
-                 f"{core_h:.1f} core-hours ({core_h / max(1, workers):.1f} h on {workers} workers) at "
-                 f"{REFERENCE_ENV_STEPS_PER_S:.0f} env steps/s per core; store {out_dir}")
+                 f"{core_h:.1f} core-hours ({core_h / max(1, workers):.1f} h on {workers} workers), priced per "
+                 f"method from whole runs measured on {measured_on()}; store {out_dir}")
     return "\n".join(lines)
 
 

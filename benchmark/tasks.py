@@ -21,6 +21,10 @@ class Task:
     paper_expert_return: float | None
     expert_return: float | None
     random_return: float | None
+    standing_pose: dict | None = None  # hold-the-start-pose PD controller (benchmark/standing.py)
+    standing_return: float | None = None  # that controller's mean return (20 episodes)
+    standing_velocity: float | None = None  # and its mean forward velocity, m/s
+    expert_velocity: float | None = None  # the shipped expert's mean forward velocity, m/s
 
     def make_env(self, **kwargs) -> gym.Env:
         return gym.make(self.gym_id, max_episode_steps=self.max_episode_steps, **kwargs)

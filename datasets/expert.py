@@ -75,7 +75,7 @@ def random_return(task: Task, episodes: int = EVAL_EPISODES, seed: int = 0) -> d
     """The uniform-random policy's return, the zero point of normalised scores."""
     space = task.make_env().action_space
     space.seed(seed)
-    return evaluate(lambda _obs: space.sample(), task, episodes, seed)
+    return evaluate(lambda obs: np.stack([space.sample() for _ in obs]), task, episodes, seed)
 
 
 def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bool = True,

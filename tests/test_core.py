@@ -117,9 +117,21 @@ def test_a_method_file_can_override_the_shared_ppo_settings():
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
     _, norm = make_vec_env(_short_hopper(), 1, seed=0)
-    cfg = {**env_settings("ppo.yaml", "hopper"), "learning_rate_schedule": "linear"}
+    cfg = {**env_settings("ppo.yaml", "hopper"), "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
     model = make_ppo(norm, cfg, seed=0)
     assert [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
-    assert make_ppo(norm, env_settings("ppo.yaml", "hopper"), seed=0).lr_schedule(0.1) == pytest.approx(3e-4)
+    shared = env_settings("ppo.yaml", "hopper")
+    assert make_ppo(norm, shared, seed=0).lr_schedule(0.1) == pytest.approx(shared["learning_rate"])
     with pytest.raises(ValueError, match="learning_rate_schedule 'cosine'; valid: constant, linear"):
         make_ppo(norm, {**cfg, "learning_rate_schedule": "cosine"}, seed=0)
+
+
+def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
+    """The throughput setting (issue 14): 16 x 128 = the paper's 2,048 transitions per rollout."""
+    cfg = env_settings("ppo.yaml", "hopper")
+    assert cfg["n_envs"] * cfg["n_steps"] == 2048 and cfg["batch_size"] == 64
+    _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=0)
+    model = make_ppo(norm, cfg, seed=0)
+    assert model.n_envs == 16 and model.policy.optimizer.defaults["fused"] is True
+    plain = make_ppo(norm, {**cfg, "adam_fused": False}, seed=0)
+    assert not plain.policy.optimizer.defaults["fused"]

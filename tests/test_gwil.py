@@ -1,6 +1,10 @@
 """GWIL's Gromov-Wasserstein reward: the per-step costs add up to POT's GW distance, and the
 invariance the harness relies on: shuffle noise (a permutation of coordinates) leaves coupling and
-rewards exactly as on clean data, a Normal noise matrix changes them."""
+rewards exactly as on clean data, a Normal noise matrix changes them. Then what the reward must do
+on Hopper: an expert episode earns clearly more than one standing still, the actions count, and an
+episode cut by a rollout's end gets, for its later piece, the rewards of the whole episode."""
+import copy
+
 import numpy as np
 import ot
 import pytest
@@ -9,6 +13,8 @@ from algorithms.core.loop import segment_ids
 from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_rewards, gw_step_costs,
                              normalised_distances)
 from datasets.prepare import noisy_demonstrations
+
+CFG = {"max_points": 100, "expert_points": 50, "action_weight": 1.0, "reward_buffer": 20480}
 
 
 @pytest.fixture(scope="module")
@@ -34,11 +40,11 @@ def test_step_costs_sum_to_the_gw_distance_and_lie_in_unit_range():
     assert (costs >= -1e-12).all() and (40 * costs <= 1 + 1e-12).all()
 
 
-def test_identical_geometry_gives_zero_cost_and_reward_one():
+def test_identical_geometry_gives_zero_cost_and_raw_reward_zero():
     states = _imitator_states(50)
     rewards, gw = gw_rewards(states, normalised_distances(states), max_points=250)
     assert gw == pytest.approx(0.0, abs=1e-9)
-    np.testing.assert_allclose(rewards, 1.0, atol=1e-7)
+    np.testing.assert_allclose(rewards, 0.0, atol=1e-7)
 
 
 def test_subsampling_gives_each_step_its_representatives_reward():
@@ -50,12 +56,49 @@ def test_subsampling_gives_each_step_its_representatives_reward():
     np.testing.assert_array_equal(rewards[0::3], rewards[2::3])
 
 
+def _episodes_batch(*episodes) -> dict:
+    """One env's rollout: (states, actions) episodes back to back, each ended."""
+    states, actions = np.vstack([e[0] for e in episodes]), np.vstack([e[1] for e in episodes])
+    dones = np.zeros(len(states), dtype=bool)
+    dones[np.cumsum([len(e[0]) for e in episodes]) - 1] = True
+    return {"observations": states, "actions": actions, "dones": dones,
+            "segment_ids": segment_ids(dones[:, None]).reshape(-1),
+            "env_ids": np.zeros(len(states), dtype=np.int64)}
+
+
+def _rollout(per_env: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> dict:
+    """A vec-env rollout flattened time-major (row t * n_envs + e) from each env's (states,
+    actions, dones), all of the same length, as the core's loop hands it over."""
+    states, actions, dones = (np.stack([env[k] for env in per_env], axis=1) for k in range(3))
+    n_steps, n_envs = dones.shape
+    return {"observations": states.reshape(n_steps * n_envs, -1),
+            "actions": actions.reshape(n_steps * n_envs, -1), "dones": dones.reshape(-1),
+            "segment_ids": segment_ids(dones).reshape(-1),
+            "env_ids": np.broadcast_to(np.arange(n_envs), (n_steps, n_envs)).reshape(-1)}
+
+
+def _random_actions(n: int, seed: int = 2) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-1, 1, size=(n, 3))
+
+
+def _standing(expert, seed: int, n: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+    """Hopper standing still: the expert's first state held with a tiny drift, its first action held."""
+    rng = np.random.default_rng(seed)
+    states = expert.states[0] + np.cumsum(rng.normal(scale=1e-3, size=(n, expert.states.shape[1])), axis=0)
+    actions = np.clip(expert.actions[0] + rng.normal(scale=0.05, size=(n, expert.actions.shape[1])), -1, 1)
+    return states, actions
+
+
+def _model(episode, **cfg) -> GwilRewardModel:
+    return GwilRewardModel(episode.states[:-1], episode.actions, {**CFG, **cfg})
+
+
 def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos):
-    batch = {"next_observations": np.vstack([_imitator_states(120), _imitator_states(80)]),
-             "segment_ids": np.repeat([0, 1], [120, 80])}
+    batch = _episodes_batch((_imitator_states(120), _random_actions(120)),
+                            (_imitator_states(80), _random_actions(80)))
     out = {}
     for noise, d in demos.items():
-        model = GwilRewardModel(d.episodes[0].states[1:], {"max_points": 250, "expert_points": 250})
+        model = _model(d.episodes[0], max_points=250, expert_points=250)
         out[noise] = (model.rewards(batch), model.expert_distances)
     assert not np.allclose(demos["none"].episodes[0].states, demos["shuffle"].episodes[0].states)
     np.testing.assert_allclose(out["shuffle"][1], out["none"][1], atol=1e-12)
@@ -73,3 +116,70 @@ def test_coupling_under_shuffle_equals_clean(demos):
 def test_segment_ids_split_at_episode_ends_per_env():
     dones = np.array([[0, 0], [1, 0], [0, 0], [0, 1], [1, 0]], dtype=bool)
     np.testing.assert_array_equal(segment_ids(dones), [[0, 5], [0, 5], [1, 5], [1, 5], [1, 6]])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_an_expert_episode_earns_over_1_2x_a_standing_one(demos, seed):
+    """The former reward (1 - n c_i) gave 990.8 against 977.5-982.5 (-1%): PPO learned to stand."""
+    reference, expert = demos["none"].episodes
+    episodes = [(expert.states[:-1], expert.actions), _standing(reference, seed)]
+    model = _model(reference)
+    rewards = model.rewards(_episodes_batch(*episodes))  # a first rollout: standardised on itself
+    model.update(_episodes_batch(*episodes), 0.0)
+    assert (rewards > 0).all()  # surviving a step always earns: falling is never the better deal
+    assert rewards[:1000].sum() > 1.2 * rewards[1000:].sum()
+    # the imitator stuck standing: a buffer of standing episodes, then the two again
+    standing_rollout = _episodes_batch(_standing(reference, seed + 10), _standing(reference, seed + 20))
+    model.rewards(standing_rollout)
+    model.update(standing_rollout, 0.0)
+    rewards = model.rewards(_episodes_batch(*episodes))
+    assert rewards[:1000].sum() > 1.2 * rewards[1000:].sum()
+
+
+def test_changing_the_actions_changes_the_rewards(demos):
+    reference, expert = demos["none"].episodes
+    states = expert.states[:-1]
+    own, random = (states, expert.actions), (states, _random_actions(len(states)))
+    clean = _model(reference).raw_rewards(_episodes_batch(own))[0]
+    other = _model(reference).raw_rewards(_episodes_batch(random))[0]
+    assert np.abs(clean - other).max() > 1e-2
+    assert clean.mean() > other.mean() + 5e-3  # the expert's own actions in its states align better
+    both = _model(reference).rewards(_episodes_batch(own, random))  # and earn more, standardised together
+    assert both[:len(states)].sum() > both[len(states):].sum()
+
+
+def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos):
+    """Two envs, rollouts of 150 steps after a warm-up one. Env 0: episode A (50 steps), E (100 +
+    120 steps: cut by the first rollout's end), F (open). Env 1: G, 400 steps over three rollouts."""
+    reference, expert = demos["none"].episodes
+    rng = np.random.default_rng(3)
+    s = expert.states[:-1] + rng.normal(scale=0.05, size=expert.states[:-1].shape)
+    a = np.clip(expert.actions + rng.normal(scale=0.3, size=expert.actions.shape), -1, 1)
+    env0 = np.r_[np.arange(50), np.arange(100, 320), np.arange(400, 580)]  # A, E, F: 450 steps
+    env1 = np.arange(500, 950)  # G (500-899), then H (open)
+    done0, done1 = np.isin(env0, [49, 319]), env1 == 899
+    rollouts = [_rollout([(s[env0[k]], a[env0[k]], done0[k]), (s[env1[k]], a[env1[k]], done1[k])])
+                for k in (slice(0, 150), slice(150, 300), slice(300, 450))]
+
+    def whole(model, first: int, end: int) -> np.ndarray:
+        """The rewards `model` gives the episode s[first:end] coupled whole, in an env with no carry."""
+        batch = _episodes_batch((s[first:end], a[first:end]))
+        batch["env_ids"][:] = 99
+        return copy.deepcopy(model).rewards(batch)
+
+    model = _model(reference)
+    warm_up = _rollout([(s[k:k + 60], a[k:k + 60], np.arange(60) % 30 == 29) for k in (0, 600)])
+    model.rewards(warm_up)
+    model.update(warm_up, 0.0)  # now the state scale and the standardiser come from earlier rollouts
+    first = model.rewards(rollouts[0])
+    # E's first piece (env 0, steps 50-149) gets the rewards of E so far (its first 100 steps)
+    np.testing.assert_allclose(first[0::2][50:], whole(model, 100, 200), rtol=0, atol=1e-12)
+    model.update(rollouts[0], 0.0)
+    second = model.rewards(rollouts[1])
+    # E's later piece (env 0, steps 0-119) gets what the whole of E gets for those steps
+    np.testing.assert_allclose(second[0::2][:120], whole(model, 100, 320)[100:], rtol=0, atol=1e-12)
+    assert np.abs(second[0::2][:120] - whole(model, 200, 320)).max() > 1e-3  # not the piece alone
+    model.update(rollouts[1], 0.0)
+    third = model.rewards(rollouts[2])
+    np.testing.assert_allclose(third[1::2][:100], whole(model, 500, 900)[300:], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(third[0::2], whole(model, 400, 580)[30:], rtol=0, atol=1e-12)

@@ -18,3 +18,21 @@ def test_perf_json_contract(tiny_root):
 def test_perf_bad_input(tiny_root):
     assert_user_error(run_bench("perf", "--algo", "bc", data_root=tiny_root), "offline")
     assert_user_error(run_bench("perf", "--algo", "gail", "--env", "ant", data_root=tiny_root), "unknown env")
+
+
+def test_whole_run_times_complete_runs_beside_the_previous_setting(tiny_root):
+    proc = run_bench("perf", "--whole-run", "--baseline", "--algo", "gail", "--env", "hopper", "--steps", "2048",
+                     "--preset", "smoke", "--json", data_root=tiny_root, check=True)
+    rows = json.loads(proc.stdout)
+    assert list(rows) == ["env_random_actions", "gail", "gail@baseline"]
+    raw = rows["env_random_actions"]["steps_per_s"]
+    for name in ("gail", "gail@baseline"):
+        row = rows[name]
+        assert abs(row["steps_per_s"] - 2048 / row["wall_s"]) < 1e-6
+        assert abs(row["ratio_to_env"] - row["steps_per_s"] / raw) < 1e-9
+        assert abs(row["core_s_per_100k"] - row["wall_s"] * 100_000 / 2048) < 1e-6
+    assert abs(rows["gail"]["speedup"] - rows["gail@baseline"]["wall_s"] / rows["gail"]["wall_s"]) < 1e-9
+
+
+def test_baseline_needs_whole_run(tiny_root):
+    assert_user_error(run_bench("perf", "--algo", "gail", "--baseline", data_root=tiny_root), "--whole-run")

@@ -210,9 +210,15 @@ def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_
     out = tmp_path / "store"
     proc = run_bench("run", "--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
                      "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
-    last = proc.stdout.strip().splitlines()[-1]
+    lines = proc.stdout.strip().splitlines()
+    last = lines[-1]
     assert "8 runs, 0 already finished, 8 would start: 1,200,000 env steps + 80,000 BC updates" in last
-    assert "core-hours" in last and len(proc.stdout.strip().splitlines()) == 9
+    assert "core-hours" in last and len(lines) == 10
+    # each method priced from its own measured whole-run cost (benchmark/configs/costs.yaml)
+    from benchmark.costs import core_seconds
+    gail_h, bc_h = 4 * core_seconds("gail", 300_000, "env_steps") / 3600, 4 * core_seconds("bc", 20_000, "updates") / 3600
+    assert lines[-2] == f"  per method: bc {bc_h:.1f} core-h, gail {gail_h:.1f} core-h"
+    assert f"about {gail_h + bc_h:.1f} core-hours" in last
     assert not out.exists()
 
 

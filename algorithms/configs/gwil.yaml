@@ -1,12 +1,16 @@
-# GWIL (Fickinger et al. 2021). The coupling's settings are the original's (distances normalised
-# by their max, uniform marginals, square loss, one expert trajectory); `max_points` and
-# `expert_points` are ours: the stride subsampling that keeps GW cheap (docs/tuning.md).
+# GWIL (Fickinger et al. 2022). The coupling's settings are the original's (state-action points,
+# distances normalised by their max, uniform marginals, square loss, exact GW, one expert
+# trajectory, rewards standardised over recent imitator steps); `max_points` and `expert_points`
+# are ours: the stride subsampling that keeps GW cheap (docs/tuning.md); `action_weight` and
+# `reward_buffer` and the sigmoid they feed are explained in algorithms/gwil.py's docstring.
 # `sac` is for the gwil-sac variant only: SB3's SAC defaults (the original used SAC with
 # (256, 256) networks), learning_starts capped at a quarter of the budget so small budgets train.
 default:
   expert_episode: 0
   max_points: 100  # an imitator episode is coupled on at most this many states (stride in time)
   expert_points: 50  # and the expert trajectory on this many
+  action_weight: 1.0  # the action block's total std against the state block's (0: states only)
+  reward_buffer: 20480  # raw rewards of this many recent imitator steps standardise a rollout's
   sac:
     hidden: [256, 256]
     activation: relu

@@ -4,12 +4,21 @@
 # defaults, which train PPO on Hopper's true reward (see `--algo ppo`, the sanity check).
 # Observations are normalised by a running VecNormalize; rewards (learned or true) are scaled by
 # the running std of the discounted return.
+# Throughput (issue 14; measurements in docs/tuning.md, "Shared PPO setting"): 16 envs x 128 steps
+# keep the paper's 2,048 transitions per rollout, and PPO's update (10 epochs of minibatches of 64,
+# learning rate 3e-4) is unchanged, but the policy runs on a batch of 16 per step instead of one
+# (128 forward passes per rollout instead of 2,048), and fused Adam does each of the 320 minibatch
+# steps in fewer kernels. Bare PPO on Hopper: 1,070 -> 2,390 env steps/s on one core; GAIL at
+# `quick` kept its score (0.93 on 3 seeds). Faster settings that learned worse are recorded there
+# (minibatch 256: GAIL 0.60 and 0.07; minibatch 256 with learning rate 1e-3: 0.88 mean). The
+# previous setting (1 x 2048, plain Adam) is what `bench perf --whole-run --baseline` times.
 default:
-  n_envs: 1
-  n_steps: 2048
+  n_envs: 16
+  n_steps: 128
   batch_size: 64
   n_epochs: 10
   learning_rate: 3.0e-4
+  adam_fused: true
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2

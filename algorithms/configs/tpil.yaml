@@ -9,6 +9,19 @@ default:
   batch_size: 2048
   lambda0: 0.5
   noise_disc_updates: 5
+  # added after the first runs (docs/dida.md, "Alignment settings"; the first runs' values in
+  # brackets). Input transform: one mean and one std over all entries of the noisy expert's
+  # states, for every domain (per_buffer: the imitator by its own running statistics) [fixed]
+  input_scaling: global
+  # G_f + D_p minibatch steps per round and their size [1 x 2048]
+  policy_updates_per_round: 8
+  policy_minibatch_size: 256
+  # D_n learns every k-th round (noise_disc_updates steps each time) [1]
+  noise_disc_every: 1
+  # p_acc on the round's fresh embeddings, before D_n's update [after_update]
+  p_acc_timing: before_update
+  # the D_n that G_f's reversed gradient is computed against this round [updated]
+  adversarial_noise_disc: previous
   sar: false
   sar_p: 0.6666666666666666
   das: false

@@ -44,11 +44,12 @@ def confusion_distribution(p_noisy: torch.Tensor, clip: tuple[float, float] = (0
 
 
 def das_mix(anchor: torch.Tensor, imitator: torch.Tensor, p_das: torch.Tensor | None, alpha: float,
-            generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+            generator: torch.Generator, return_positions: bool = False):
     """Z_mix: round(alpha N) anchor rows replaced, at random positions, by imitator rows drawn
     without replacement with probabilities `p_das` (uniformly when None: DIDA without DAS).
 
-    Returns the mix and the indices of the imitator rows used (for diagnostics and tests).
+    Returns the mix and the indices of the imitator rows used (for diagnostics and tests), and
+    with `return_positions` also the positions in the mix that hold them.
     """
     n = len(anchor)
     k = int(round(alpha * n))
@@ -57,4 +58,60 @@ def das_mix(anchor: torch.Tensor, imitator: torch.Tensor, p_das: torch.Tensor | 
     positions = torch.randperm(n, generator=generator)[:k]
     mix = anchor.clone()
     mix[positions] = imitator[chosen]
-    return mix, chosen
+    return (mix, chosen, positions) if return_positions else (mix, chosen)
+
+
+class RunningStandardizer:
+    """(x - mean) / std with the running mean and variance of every batch seen so far (parallel
+    Welford merge, float64). Before the first batch it standardises a batch by its own statistics.
+
+    DIDA's imitator buffer under `input_scaling: per_buffer`: the imitator's states are scaled by
+    the statistics of its own rollouts, the noisy buffers by the noisy expert's (docs/dida.md).
+    """
+
+    def __init__(self, dim: int, eps: float = 1e-6):
+        self.count = 0
+        self.mean = torch.zeros(dim, dtype=torch.float64)
+        self.m2 = torch.zeros(dim, dtype=torch.float64)
+        self.eps = eps
+
+    def update(self, x: torch.Tensor) -> None:
+        x = x.detach().to(torch.float64)
+        n = len(x)
+        if n == 0:
+            return
+        mean, m2 = x.mean(0), ((x - x.mean(0)) ** 2).sum(0)
+        total = self.count + n
+        delta = mean - self.mean
+        self.mean = self.mean + delta * n / total
+        self.m2 = self.m2 + m2 + delta ** 2 * self.count * n / total
+        self.count = total
+
+    def stats(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.count < 2:
+            return x.mean(0).detach(), x.std(0).detach() + self.eps
+        return self.mean.float(), (self.m2 / (self.count - 1)).sqrt().float() + self.eps
+
+    def __call__(self, x: torch.Tensor) -> torch.Tensor:
+        mean, std = self.stats(x)
+        return (x - mean) / std
+
+
+def noise_accuracy(logits: torch.Tensor, labels: torch.Tensor) -> float:
+    """D_n's accuracy (logit > 0 means noisy, label 1). A D_n that calls everything noisy scores
+    the share of noisy rows: 2/3 on DIDA's six state sets (4 noisy of 6)."""
+    return float(((logits > 0).float() == labels).float().mean())
+
+
+class ScalarStandardizer(torch.nn.Module):
+    """(x - m) / s with one mean m and one std s over all entries of a reference sample: the same
+    numbers for any permutation of its dimensions, so shuffle noise leaves the transform as it is."""
+
+    def __init__(self, reference):
+        super().__init__()
+        ref = torch.as_tensor(reference, dtype=torch.float32)
+        self.register_buffer("mean", ref.mean())
+        self.register_buffer("std", ref.std() + 1e-6)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std

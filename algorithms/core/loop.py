@@ -60,7 +60,10 @@ def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | Non
              ppo_class: type[PPO] = PPO) -> PPO:
     """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO)."""
     policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
-                     "activation_fn": ACTIVATIONS[ppo_cfg["activation"]]}
+                     "activation_fn": ACTIVATIONS[ppo_cfg["activation"]],
+                     # fused Adam: the same update in one kernel per step instead of a loop over
+                     # parameters (PPO's 320 small minibatch steps per rollout were overhead-bound)
+                     "optimizer_kwargs": {"fused": bool(ppo_cfg.get("adam_fused", False))}}
     return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
                      tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
                      **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
@@ -128,8 +131,9 @@ class RewardLearningCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         rollout = self.recorder.rollout()
         self.recorder.clear()
-        rollout["segment_ids"] = segment_ids(rollout["dones"])
         n_steps, n_envs = rollout["dones"].shape
+        rollout["segment_ids"] = segment_ids(rollout["dones"])
+        rollout["env_ids"] = np.broadcast_to(np.arange(n_envs), (n_steps, n_envs))
         flat = {k: v.reshape(n_steps * n_envs, *v.shape[2:]) for k, v in rollout.items()}
         learned, diagnostics = relabel_and_learn(self.reward_model, flat, self.num_timesteps, self.budget)
         learned = learned.reshape(n_steps, n_envs)

@@ -10,7 +10,10 @@ from typing import Protocol
 
 import numpy as np
 
-Batch = dict[str, np.ndarray]  # observations, actions, next_observations, true_rewards, dones
+# observations, actions, next_observations, true_rewards, dones, truncated (each step's flags),
+# segment_ids (one id per episode piece in the rollout) and env_ids (which of the vec env's envs),
+# flattened from (n_steps, n_envs) in time-major order: row t * n_envs + e.
+Batch = dict[str, np.ndarray]
 
 
 class RewardModel(Protocol):

@@ -62,6 +62,19 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
+def costs_markdown(runs) -> str:
+    """What the runs paid: core-seconds per 100k env steps per method and env, from `wall_s`."""
+    from benchmark.costs import cost_table
+
+    table = cost_table(runs)
+    lines = ["# Cost of the runs", "",
+             "Core-seconds per 100k env steps (median over runs of wall_s x 100k / env_steps; each run "
+             "used one core, evaluation included). Runs that shared a loaded machine read slower.", "",
+             "| method | env | runs | core-s per 100k env steps |", "|---|---|---|---|"]
+    lines += [f"| {r.algo} | {r.env} | {r.runs} | {r.core_s_per_100k_env_steps:.0f} |" for r in table.itertuples()]
+    return "\n".join(lines) + "\n"
+
+
 def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str]]:
     results: Results = load_results(folders)
     written: list[Path] = []
@@ -77,6 +90,8 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written.append(out / name)
     write_text(out / "table1.csv", table.to_csv(index=False, float_format="%.4f"))
     written.append(out / "table1.csv")
+    write_text(out / "costs.md", costs_markdown(results.runs))
+    written.append(out / "costs.md")
     makers = [figures.learning_curves, figures.p_acc_curve, figures.dida_embeddings,
               figures.ablation_bars, figures.gaussian_scale]
     for make in makers:

@@ -61,9 +61,11 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
         offline = results.runs[(results.runs.env == env) & (results.runs.noise == noise) & (results.runs.env_steps == 0)]
         for algo, runs in offline.groupby("algo"):
             ax.axhline(runs.return_mean.mean(), color=colors[algo], ls=":", lw=1, label=f"{algo} (offline, final)")
-        expert = tasks()[env].expert_return
+        expert, standing = tasks()[env].expert_return, tasks()[env].standing_return
         if expert is not None:
             ax.axhline(expert, color="k", ls="--", lw=0.8, label="expert")
+        if standing is not None:  # what a policy that only stands upright scores
+            ax.axhline(standing, color="grey", ls="-.", lw=0.8, label="standing still")
         ax.set_title(f"{env}, {noise}")
         ax.set_xlabel("env steps (thousands)")
         ax.set_ylabel("return")

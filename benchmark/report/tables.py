@@ -1,5 +1,11 @@
 """Table 1 (paper §6.1): rows env x noise, columns methods, mean +- std over seeds of the final
-return, the best per row in bold, beside the paper's numbers and our difference from them."""
+return, the best per row in bold, beside the paper's numbers and our difference from them.
+
+A cell with a seed whose policy stands still (`stands_still` in runs.csv, benchmark/standing.py)
+is marked † with the count and is never bold: standing is not imitation. A paper cell at the
+standing level (mean within 5% of the env's standing return, std under 5% of it: SAIL's Hopper
+1021.5 +- 0.3) is marked the same way and never bold either.
+"""
 from __future__ import annotations
 
 import math
@@ -12,6 +18,8 @@ from datasets.noise import PAPER_NOISES
 
 PAPER_METHOD_ORDER = ("dida", "gwil", "sail", "tpil", "gail", "bc")
 DASH = "—"
+STANDING_MARK = "†"
+PAPER_STANDING_TOLERANCE = 0.05  # of the env's standing return, for the mean's distance and the std
 
 
 def paper_table() -> pd.DataFrame:
@@ -42,8 +50,10 @@ def row_order(cells) -> list[tuple[str, str]]:
 
 def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Long table: env, noise, algo, seeds, return mean/std, normalised mean/std, paper, difference."""
+    runs = runs.assign(stands_still=standing_flags(runs))
     grouped = runs.groupby(["env", "noise", "algo"])
-    table = grouped.agg(seeds=("seed", "nunique"), return_mean=("return_mean", "mean"),
+    table = grouped.agg(seeds=("seed", "nunique"), standing=("stands_still", "sum"),
+                        return_mean=("return_mean", "mean"),
                         return_std=("return_mean", lambda x: x.std(ddof=0)),
                         normalized_mean=("normalized_return", "mean"),
                         normalized_std=("normalized_return", lambda x: x.std(ddof=0))).reset_index()
@@ -53,17 +63,37 @@ def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
     table = table.merge(paper[["env", "noise", "algo", "paper_return_mean", "paper_return_std"]]
                         .rename(columns={"algo": "method"}), on=["env", "noise", "method"], how="left")
     table["difference"] = table.return_mean - table.paper_return_mean
+    table["paper_standing"] = [paper_stands(e, m, sd) for e, m, sd in
+                               zip(table.env, table.paper_return_mean, table.paper_return_std)]
     return table
 
 
+def standing_flags(runs: pd.DataFrame) -> pd.Series:
+    """runs.csv's `stands_still` as booleans (runs made before the column existed: False)."""
+    if "stands_still" not in runs:
+        return pd.Series(False, index=runs.index)
+    return runs.stands_still.astype(str).str.lower().eq("true")
+
+
+def paper_stands(env: str, mean: float, std: float) -> bool:
+    """A paper cell at the env's standing level (its seeds stood, judging by mean and spread)."""
+    level = tasks()[env].standing_return
+    if level is None or pd.isna(mean) or pd.isna(std):
+        return False
+    tolerance = PAPER_STANDING_TOLERANCE * abs(level)
+    return abs(mean - level) <= tolerance and std <= tolerance
+
+
 def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
-    """Formatted cells with the best (highest mean) of each row in bold; missing cells a dash."""
+    """Formatted cells with the best (highest mean) of each row in bold; missing cells a dash;
+    cells of standing policies marked and left out of the competition for bold."""
     index = {(r.env, r.noise, r.algo): r for r in table.itertuples()}
     grid = []
     for env, noise in rows:
         present = {a: index[(env, noise, a)] for a in algos if (env, noise, a) in index}
         values = {a: fmt(r)[1] for a, r in present.items()}
-        finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)}
+        finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)
+                  and not _marked(fmt, present[a])}
         best = max(finite.values()) if finite else None
         grid.append([fmt(present[a])[0] if a in present else DASH for a in algos])
         grid[-1] = [f"**{text}**" if a in finite and finite[a] == best and len(finite) > 1 else text
@@ -84,18 +114,27 @@ def _expert_label(env: str) -> str:
     return f"{env} (expert {ours}{paper})"
 
 
+def _marked(fmt, r) -> bool:
+    return bool(r.paper_standing) if fmt is _paper else r.standing > 0
+
+
+def _ours_mark(r) -> str:
+    return f" {STANDING_MARK}{int(r.standing)}/{int(r.seeds)}" if r.standing > 0 else ""
+
+
 def _returns(r):
-    return f"{r.return_mean:.1f} ± {r.return_std:.1f}", r.return_mean
+    return f"{r.return_mean:.1f} ± {r.return_std:.1f}{_ours_mark(r)}", r.return_mean
 
 
 def _normalized(r):
-    return f"{r.normalized_mean:.2f} ± {r.normalized_std:.2f}", r.normalized_mean
+    return f"{r.normalized_mean:.2f} ± {r.normalized_std:.2f}{_ours_mark(r)}", r.normalized_mean
 
 
 def _paper(r):
     if pd.isna(r.paper_return_mean):
         return DASH, None
-    return f"{r.paper_return_mean:.1f} ± {r.paper_return_std:.1f}", r.paper_return_mean
+    mark = f" {STANDING_MARK}" if r.paper_standing else ""
+    return f"{r.paper_return_mean:.1f} ± {r.paper_return_std:.1f}{mark}", r.paper_return_mean
 
 
 def _difference(r):
@@ -114,6 +153,10 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0) -> str:
         f"Final return: the trained policy's mean true return over the preset's final evaluation "
         f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold. "
         f"{missing} of {total} cells missing (—){f'; {n_failed} failed runs excluded' if n_failed else ''}.",
+        f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives through its "
+        f"episodes without moving forward, benchmark/standing.py): standing is not imitation, so such "
+        f"a cell is never bold. In the paper's table, {STANDING_MARK} marks a cell at the env's "
+        f"standing level (mean within 5% of the standing return, std under 5% of it).",
         _markdown(header, label(_grid(table, rows, algos, _returns))),
         "## Normalised score (R - R_random) / (R_expert - R_random)",
         _markdown(header, label(_grid(table, rows, algos, _normalized))),

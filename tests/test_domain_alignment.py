@@ -1,0 +1,125 @@
+"""The domain-adversarial reward model (DIDA, TPIL) aligns the domains and transfers its reward
+across them: Hopper's real demonstrations, the reward model alone (algorithms/alignment_probe.py).
+
+Each test runs the shipped defaults (`dida.yaml`); the first runs' settings (`LEGACY`) fail
+them (docs/dida.md, "Alignment settings", has the figures).
+"""
+import numpy as np
+import pytest
+import torch
+
+from algorithms import ALGORITHMS
+from algorithms.alignment_probe import probe_data, ranking_auc, run_probe
+from algorithms.core.domain import noise_accuracy
+from algorithms.domain_adversarial import DomainAdversarialRewardModel
+from datasets.anchor import shuffle_anchor
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def clean_batch(data, n, seed):
+    rows = np.random.default_rng(seed).integers(len(data.imitator["observations"]), size=n)
+    return {k: data.imitator[k][rows] for k in ("observations", "next_observations")}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_clean_and_noisy_expert_embeddings_have_the_same_scale_at_round_1(seed):
+    """Under shuffle, the clean expert (as the imitator) and the noisy expert: mean ||G_f(s)||
+    within 2x of each other after one round (the first runs: 5-8x)."""
+    data = probe_data("hopper", "shuffle", seed, "expert")
+    cfg = ALGORITHMS["dida"].config("hopper")
+    model = DomainAdversarialRewardModel(data.expert, data.anchor, cfg, 10, seed)
+    stats = model.update(clean_batch(data, cfg["batch_size"], seed), progress=0.0)
+    with torch.no_grad():
+        clean = model.embed(torch.as_tensor(data.heldout_expert["observations"], dtype=torch.float32), "imitator")
+        noisy = model.embed(torch.as_tensor(data.expert["observations"], dtype=torch.float32), "noisy")
+    ratio = float(clean.norm(dim=-1).mean() / noisy.norm(dim=-1).mean())
+    assert 0.5 < ratio < 2.0
+    assert 0.5 < stats["embedding_norm_ratio"] < 2.0
+
+
+ORACLE_ROUNDS = 40
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
+    """The clean expert's own transitions as the imitator under shuffle: within rounds 11-40
+    (D_n trained for 10 rounds first) p_acc comes down to <= 0.8 (the first runs: 0.88-1.00 over
+    those rounds, alpha at 0.01-0.05)."""
+    res = run_probe("hopper", "shuffle", seed, "expert", ORACLE_ROUNDS)
+    p_acc = [t["p_acc"] for t in res["trajectory"][10:]]
+    assert min(p_acc) <= 0.8, p_acc
+
+
+RANKING_ROUNDS = 40
+
+
+@pytest.mark.parametrize("noise,threshold", [
+    pytest.param("shuffle", 0.7, marks=pytest.mark.xfail(strict=True, reason=(
+        "target not met: AUC 0.37 / 0.52 (seeds 0 / 1) at round 40, 0.45 / 0.66 at round 100; "
+        "docs/dida.md, Alignment settings"))),
+    ("none", 0.9)])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, threshold, seed):
+    """Trained against a clean random-policy imitator, the reward ranks held-out clean expert
+    transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle)."""
+    res = run_probe("hopper", noise, seed, "random", RANKING_ROUNDS, (RANKING_ROUNDS,))
+    assert res["auc"][RANKING_ROUNDS] > threshold
+
+
+def toy_model(cfg_overrides, seed=0):
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(3.0, 0.5, size=(600, 4))
+    expert = {"observations": obs, "next_observations": obs + 0.1, "actions": np.zeros((600, 1))}
+    imitator = {"observations": rng.normal(-3.0, 0.5, size=(600, 4)) @ np.diag([1, 3, 0.3, 1])}
+    imitator["next_observations"] = imitator["observations"] + 0.1
+    cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "encoder_hidden": [32],
+           "disc_hidden": [32], **cfg_overrides}
+    return DomainAdversarialRewardModel(expert, shuffle_anchor(expert, seed), cfg, 4, seed), imitator
+
+
+def adam_steps(opt):
+    return {int(opt.state[p]["step"]) for group in opt.param_groups for p in group["params"]}
+
+
+@pytest.mark.parametrize("k,m,every,n_disc", [(1, 256, 1, 5), (4, 64, 1, 5), (8, 64, 5, 1), (3, 200, 2, 3)])
+def test_update_counts_per_round_as_configured(k, m, every, n_disc):
+    model, imitator = toy_model({"policy_updates_per_round": k, "policy_minibatch_size": m,
+                                 "noise_disc_every": every, "noise_disc_updates": n_disc})
+    rounds = 7
+    updated = [model.update(imitator, progress=0.5)["noise_disc_updated"] for _ in range(rounds)]
+    assert adam_steps(model.opt_main) == {k * rounds}
+    due = len(range(0, rounds, every))  # rounds 1, 1 + every, ...
+    assert adam_steps(model.opt_noise) == {n_disc * due}
+    assert updated == [float(r % every == 0) for r in range(rounds)]
+
+
+def test_defaults_follow_the_documented_reading():
+    cfg = ALGORITHMS["dida"].config("hopper")
+    assert cfg["policy_updates_per_round"] * cfg["policy_minibatch_size"] == cfg["batch_size"]
+    assert cfg["p_acc_timing"] == "before_update" and cfg["input_scaling"] == "global"
+    tpil = ALGORITHMS["tpil"].config("hopper")
+    for key in ("input_scaling", "policy_updates_per_round", "policy_minibatch_size",
+                "noise_disc_every", "noise_disc_updates", "p_acc_timing", "adversarial_noise_disc"):
+        assert tpil[key] == cfg[key], key
+
+
+def test_p_acc_of_a_d_n_that_calls_everything_noisy_is_two_thirds():
+    labels = torch.cat([torch.zeros(2 * 50), torch.ones(4 * 50)])
+    assert noise_accuracy(torch.full((300,), 3.0), labels) == pytest.approx(2 / 3)
+    # in the model: measured on the fresh embeddings before D_n's update, which here would teach
+    # it the (easy) domains at once
+    model, imitator = toy_model({"learning_rate": 3e-2, "noise_disc_updates": 30})
+    last = model.noise_disc.net[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.fill_(4.0)
+    stats = model.update(imitator, progress=0.0)
+    assert stats["p_acc"] == pytest.approx(2 / 3)
+    assert stats["p_acc_after_update"] > 0.9  # D_n did learn this round; p_acc is not that
