@@ -132,14 +132,18 @@ def _whole_run_report(args, algos: list[str]) -> int:
         from benchmark.atomic import write_text
         from benchmark.paths import CONFIG_DIR
         from benchmark.perf import costs_yaml
-        write_text(CONFIG_DIR / "costs.yaml", costs_yaml(rows, args.env, args.steps, preset.name))
+        import yaml
+        path = CONFIG_DIR / "costs.yaml"
+        previous = yaml.safe_load(path.read_text()) if path.exists() else None
+        write_text(path, costs_yaml(rows, args.env, args.steps, preset.name, previous))
     if args.json:
         print(json.dumps(rows))
         return 0
     print(f"bench perf --whole-run: {args.env}, noise {args.noise}, {args.steps:,} env steps per run with "
           f"{preset.name}'s evaluation ({preset.evaluations} x {preset.eval_episodes} episodes, final "
           f"{preset.final_eval_episodes}); {machine()}")
-    print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} {'speed-up':>9}")
+    print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} "
+          f"{'speed-up':>9} {'x ppo':>7}")
     for name, row in rows.items():
         if name == "env_random_actions":
             print(f"  {name:<22} {'':>8} {row['steps_per_s']:>17.0f} {1.0:>10.3f}")
@@ -149,8 +153,9 @@ def _whole_run_report(args, algos: list[str]) -> int:
                   f"{row['core_s_per_1k_updates']:.2f} core-s per 1k updates)")
             continue
         speedup = f"{row['speedup']:.2f}x" if "speedup" in row else ""
+        to_ppo = f"{row['ratio_to_ppo']:.2f}" if "ratio_to_ppo" in row else ""
         print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>17.0f} {row['ratio_to_env']:>10.3f} "
-              f"{row['core_s_per_100k']:>12.0f} {speedup:>9}")
+              f"{row['core_s_per_100k']:>12.0f} {speedup:>9} {to_ppo:>7}")
     return 0
 
 

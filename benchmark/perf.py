@@ -13,6 +13,7 @@ in the same process, so the speed-up is one side-by-side number.
 from __future__ import annotations
 
 import dataclasses
+import os
 import platform
 import tempfile
 import time
@@ -100,7 +101,16 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
 
 
 def machine() -> str:
-    return f"{platform.processor() or platform.machine()}, {platform.system()}, torch {torch.__version__}, 1 thread"
+    """The CPU model (from /proc/cpuinfo where there is one), core count, OS and torch: what a
+    throughput figure was measured on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                 if line.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    return f"{cpu}, {os.cpu_count()} cores, {platform.system()}, torch {torch.__version__}, 1 thread"
 
 
 # The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain
@@ -157,15 +167,25 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
             rows[algo + suffix] = row
         if baseline and not offline:
             rows[algo]["speedup"] = rows[algo + "@baseline"]["wall_s"] / rows[algo]["wall_s"]
+    if "ppo" in rows:  # PPO on the true reward through the core: the whole-run bare-PPO reference
+        for name, row in rows.items():
+            if row.get("unit") == "env_steps":
+                reference = rows["ppo@baseline" if name.endswith("@baseline") and "ppo@baseline" in rows else "ppo"]
+                row["ratio_to_ppo"] = row["steps_per_s"] / reference["steps_per_s"]
     return rows
 
 
-def costs_yaml(rows: dict[str, dict[str, float]], env: str, steps: int, preset: str) -> str:
-    """`benchmark/configs/costs.yaml` from a whole-run measurement (`bench perf --save-costs`)."""
-    online = {k: round(v["core_s_per_100k"], 1) for k, v in rows.items()
-              if "core_s_per_100k" in v and not k.endswith("@baseline")}
-    offline = {k: round(v["core_s_per_1k_updates"], 2) for k, v in rows.items() if "core_s_per_1k_updates" in v}
-    header = (f"# Measured by `bench perf --whole-run --save-costs` ({env}, {steps:,} env steps per online run, "
+def costs_yaml(rows: dict[str, dict[str, float]], env: str, steps: int, preset: str,
+               previous: dict | None = None) -> str:
+    """`benchmark/configs/costs.yaml` from a whole-run measurement (`bench perf --save-costs`):
+    the measured methods' entries replace those in `previous`, the others are kept."""
+    previous = previous or {}
+    online = {**previous.get("core_s_per_100k_env_steps", {}),
+              **{k: round(v["core_s_per_100k"], 1) for k, v in rows.items()
+                 if "core_s_per_100k" in v and not k.endswith("@baseline")}}
+    offline = {**previous.get("offline_core_s_per_1k_updates", {}),
+               **{k: round(v["core_s_per_1k_updates"], 2) for k, v in rows.items() if "core_s_per_1k_updates" in v}}
+    header = (f"# Measured by `bench perf --whole-run --save-costs` (last: {env}, {steps:,} env steps per online run, "
               f"{preset}'s evaluation protocol; offline methods at {preset}'s budget), one thread.\n"
               "# Read by benchmark/costs.py: `bench list` and `bench run --dry-run` price runs from it.\n")
     return header + yaml.safe_dump({"machine": machine(), "core_s_per_100k_env_steps": online,

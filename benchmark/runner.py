@@ -72,8 +72,10 @@ class RunContext:
         result = evaluate(act, self.task, self.spec.eval_episodes, seed, self.side_by_side_eval)
         row = {"env_steps": env_steps, "updates": updates, "return_mean": result["return_mean"],
                "return_std": result["return_std"], "length_mean": result["length_mean"],
+               "forward_displacement": result["forward_displacement"],
                "forward_velocity": result["forward_velocity"], **diagnostics}
-        bad = [k for k, v in row.items() if not math.isfinite(float(v)) and k != "forward_velocity"]
+        motion = ("forward_displacement", "forward_velocity")  # NaN where an env reports no x_position
+        bad = [k for k, v in row.items() if not math.isfinite(float(v)) and k not in motion]
         if bad:
             raise NonFiniteError(f"non-finite {', '.join(bad)} at {self.spec.budget_unit} "
                                  f"{env_steps or updates}")

@@ -15,7 +15,7 @@ from benchmark.atomic import write_text
 
 RUNS_CSV_COLUMNS = ["run_id", "algo", "env", "noise", "seed", "status", "return_mean", "return_std",
                     "normalized_return", "best_return", "best_normalized_return", "env_steps",
-                    "forward_velocity", "stands_still", "budget", "budget_unit", "preset", "wall_s", "error"]
+                    "forward_displacement", "forward_velocity", "stands_still", "budget", "budget_unit", "preset", "wall_s", "error"]
 
 
 def finished_results(out_dir: Path) -> dict[str, dict]:

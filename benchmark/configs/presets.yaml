@@ -17,7 +17,7 @@ quick:
   eval_episodes: 5
   final_eval_episodes: 20
 paper:
-  description: "the full budget (1M env steps); about half an hour per run on one core"
+  description: "the full budget (1M env steps)"
   env_steps: 1000000
   offline_updates: 100000
   evaluations: 20

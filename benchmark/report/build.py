@@ -12,7 +12,7 @@ from benchmark.report import figures
 from benchmark.report.load import Results, load_results
 from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
                                     probability_of_improvement_interval)
-from benchmark.report.tables import cell_table, method_order, table1_latex, table1_markdown
+from benchmark.report.tables import cell_table, method_order, standing_flags, table1_latex, table1_markdown
 
 
 def task_scores(runs: pd.DataFrame, algo: str, cells: list[tuple[str, str]] | None = None) -> list:
@@ -26,12 +26,16 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
     lines = ["# Aggregate statistics of normalised scores",
              "Normalised score (R - R_random) / (R_expert - R_random) of the final return. Intervals: 95% "
              "stratified bootstrap over seeds within each task (task = env x noise; 2000 resamples, seed 0).",
-             "", "| method | tasks | runs | IQM [95% CI] | mean [95% CI] |", "|---|---|---|---|---|"]
+             "`standing`: runs whose final policy stands still (benchmark/standing.py); their scores (~0.29 "
+             "on Hopper) are in the statistics as returns, but they are not imitation.",
+             "", "| method | tasks | runs | standing | IQM [95% CI] | mean [95% CI] |", "|---|---|---|---|---|---|"]
+    standing = runs.assign(stands_still=standing_flags(runs)).groupby("algo").stands_still.sum()
     for algo in method_order(runs.algo):
         tasks = task_scores(runs, algo)
         iq, iq_ci = aggregate(tasks, iqm), bootstrap_interval(tasks, iqm)
         mu, mu_ci = aggregate(tasks, mean), bootstrap_interval(tasks, mean)
-        lines.append(f"| {algo} | {len(tasks)} | {sum(len(t) for t in tasks)} | {iq:.3f} [{iq_ci[0]:.3f}, {iq_ci[1]:.3f}] "
+        lines.append(f"| {algo} | {len(tasks)} | {sum(len(t) for t in tasks)} | {int(standing.get(algo, 0))} "
+                     f"| {iq:.3f} [{iq_ci[0]:.3f}, {iq_ci[1]:.3f}] "
                      f"| {mu:.3f} [{mu_ci[0]:.3f}, {mu_ci[1]:.3f}] |")
     lines += ["", f"## Probability that {reference} improves on each method",
               f"P({reference} > X): over the tasks both have, the chance that a random seed of {reference} "
