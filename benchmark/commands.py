@@ -129,10 +129,11 @@ def _whole_run_report(args, algos: list[str]) -> int:
     canonical_noise(args.noise)
     rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline)
     if args.save_costs:
+        import yaml
+
         from benchmark.atomic import write_text
         from benchmark.paths import CONFIG_DIR
         from benchmark.perf import costs_yaml
-        import yaml
         path = CONFIG_DIR / "costs.yaml"
         previous = yaml.safe_load(path.read_text()) if path.exists() else None
         write_text(path, costs_yaml(rows, args.env, args.steps, preset.name, previous))

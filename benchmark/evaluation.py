@@ -6,7 +6,7 @@ Each episode keeps its own env and start state, so the protocol is the sequentia
 
 Every episode also records how far the agent moved forward (gymnasium's `x_position` in `info`,
 reported by the v5 locomotion envs), so a policy that only stands (Hopper pays 1 per step alive)
-is told apart from one that imitates (`Task.is_standing`).
+is told apart from one that imitates (`benchmark.standing.stands_still`).
 """
 from __future__ import annotations
 
@@ -55,6 +55,9 @@ def _episodes(act: Act, task: Task, seed: int, episodes: int):
     running = np.arange(episodes)
     while len(running):
         actions = np.asarray(act(obs[running]))
+        if actions.ndim != 2 or len(actions) != len(running):
+            raise ValueError(f"a policy maps a batch of observations {obs[running].shape} to a batch of "
+                             f"actions (n, action_dim); it returned shape {actions.shape}")
         still = []
         for k, action in zip(running, actions):
             obs[k], reward, terminated, truncated, info = envs[k].step(action)

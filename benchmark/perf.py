@@ -25,8 +25,8 @@ import yaml
 
 from algorithms import get_algorithm
 from algorithms.base import env_settings
-from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.presets import get_preset
+from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
 from benchmark.tasks import get_task
 from datasets.anchor import random_episodes
@@ -116,7 +116,7 @@ def machine() -> str:
 # The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain
 # Adam, episodes evaluated one after another at batch size 1): what `--baseline` times.
 PREVIOUS_SETTING = {"ppo": {"n_envs": 1, "n_steps": 2048, "batch_size": 64, "learning_rate": 3.0e-4,
-                            "adam_fused": False},  # n_envs and adam_fused are what changed
+                            "adam_fused": False},  # n_envs, n_steps, adam_fused changed; the rest pinned
                     "side_by_side_eval": False}
 
 

@@ -138,7 +138,7 @@ def _boom(ctx):
 
 
 def _nan(ctx):
-    ctx.evaluate(lambda obs: np.zeros(3), updates=1, bc_loss=float("nan"))
+    ctx.evaluate(lambda obs: np.zeros((len(obs), 3)), updates=1, bc_loss=float("nan"))
 
 
 def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_root, tmp_path, monkeypatch, capsys):

@@ -63,3 +63,9 @@ def test_standing_cells_are_marked_and_never_bold():
     assert "| gaussian | 1000.5 ± 0.5 †2/2 | 600.0 ± 0.0 | **700.0 ± 0.0** |" in first  # dida, sail, gail
     paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
     assert "1021.5 ± 0.3 †" in paper and "**1021.5" not in paper
+
+
+def test_a_policy_must_act_on_a_batch():
+    import pytest
+    with pytest.raises(ValueError, match=r"batch of actions \(n, action_dim\); it returned shape \(3,\)"):
+        evaluate(lambda obs: np.zeros(3), HOPPER, episodes=2, seed=0)
