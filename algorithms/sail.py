@@ -178,26 +178,29 @@ class SailRewardModel:
         norm.obs_rms.update(random["observations"])  # the policy's input scale, from its own env
         self.prior = self.prior_actions(self.expert_raw)
         warm_opt = torch.optim.Adam(model.policy.parameters(), lr=self.cfg["model_learning_rate"])
-        self._regress_policy(model, norm.normalize_obs(self.expert_raw.numpy()), self.cfg["warm_start_updates"],
+        self._regress_policy(model, norm.normalize_obs(self.expert_raw.numpy()), self.prior, self.cfg["warm_start_updates"],
                              coef=1.0, optimizer=warm_opt)
         model.after_update = self.regularise
 
     def regularise(self, model: PPO) -> None:
         """Local alignment: pull the policy's mean towards h(s, g(s)) on the rollout's states."""
-        obs = model.rollout_buffer.observations.reshape(-1, model.rollout_buffer.obs_shape[0])
-        self.regulariser_size = self._regress_policy(model, obs, self.cfg["regulariser_epochs"] * len(obs)
+        buffer = model.rollout_buffer
+        obs = buffer.observations.reshape(-1, buffer.obs_shape[0])
+        prior = prior_in_buffer_order(self.prior, buffer.buffer_size, buffer.n_envs, buffer.generator_ready)
+        self.regulariser_size = self._regress_policy(model, obs, prior, self.cfg["regulariser_epochs"] * len(obs)
                                                      // model.batch_size, self.cfg["regulariser_coef"],
                                                      model.policy.optimizer, model.max_grad_norm)
 
-    def _regress_policy(self, model: PPO, obs: np.ndarray, updates: int, coef: float, optimizer,
-                        max_grad_norm: float | None = None) -> float:
-        """Minimise coef * ||mu(obs) - prior||^2 by minibatch steps; returns the mean squared gap."""
+    def _regress_policy(self, model: PPO, obs: np.ndarray, prior: torch.Tensor, updates: int, coef: float,
+                        optimizer, max_grad_norm: float | None = None) -> float:
+        """Minimise coef * ||mu(obs) - prior||^2 by minibatch steps (prior row i belongs to obs
+        row i); returns the mean squared gap."""
         policy, obs_t, gaps = model.policy, torch.as_tensor(obs, dtype=torch.float32), []
         size = min(model.batch_size, len(obs_t))
         for _ in range(updates):
             rows = sample_rows(len(obs_t), size, self.generator)
             mean = policy.get_distribution(obs_t[rows]).distribution.mean
-            gap = ((mean - self.prior[rows]) ** 2).sum(-1).mean()
+            gap = ((mean - prior[rows]) ** 2).sum(-1).mean()
             optimizer.zero_grad()
             (coef * gap).backward()
             if max_grad_norm is not None:
@@ -205,6 +208,16 @@ class SailRewardModel:
             optimizer.step()
             gaps.append(gap.item())
         return float(np.mean(gaps)) if gaps else 0.0
+
+
+def prior_in_buffer_order(prior: torch.Tensor, n_steps: int, n_envs: int, flattened: bool) -> torch.Tensor:
+    """The rollout's priors (time-major, row t * n_envs + e, as the loop hands the rollout over) in
+    the order of SB3's rollout buffer: after PPO's update SB3 has flattened it env-major (row
+    e * n_steps + t). With one env both orders agree; with several, pairing the rows as they come
+    pulled each state's policy towards another state's prior (SAIL scored 0.02 at 16 envs)."""
+    if not flattened or n_envs == 1:
+        return prior
+    return prior.reshape(n_steps, n_envs, -1).transpose(0, 1).reshape(n_steps * n_envs, -1)
 
 
 def random_transitions(task, steps: int, seed: int) -> dict[str, np.ndarray]:

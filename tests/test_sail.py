@@ -78,3 +78,19 @@ def test_update_reports_diagnostics_and_rewards_are_positive(hopper_model):
     assert all(np.isfinite(v) for v in stats.values())
     assert model.prior.shape == (300, 3)
     assert (model.rewards(batch) > 0).all()
+
+
+def test_priors_follow_sb3s_buffer_order_after_its_update():
+    """The loop hands a rollout over time-major (t * n_envs + e); after PPO's update SB3's buffer is
+    flattened env-major (e * n_steps + t). Each buffer row must meet its own state's prior."""
+    import torch
+
+    from algorithms.sail import prior_in_buffer_order
+    n_steps, n_envs = 4, 3
+    prior = torch.arange(n_steps * n_envs, dtype=torch.float32)[:, None]  # prior = time-major row id
+    ordered = prior_in_buffer_order(prior, n_steps, n_envs, flattened=True)
+    for e in range(n_envs):
+        for t in range(n_steps):
+            assert ordered[e * n_steps + t, 0] == t * n_envs + e
+    assert prior_in_buffer_order(prior, n_steps, n_envs, flattened=False) is prior
+    assert torch.equal(prior_in_buffer_order(prior[:4], 4, 1, flattened=True), prior[:4])
