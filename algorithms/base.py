@@ -36,11 +36,26 @@ class Algorithm:
         """
         config = env_settings(self.config_file, env)
         if not self.offline:
-            config["ppo"] = {**env_settings("ppo.yaml", env), **(config.get("ppo") or {})}
-        return {**config, **dict(self.overrides)}
+            config["ppo"] = deep_merge(env_settings("ppo.yaml", env), config.get("ppo") or {})
+        return deep_merge(config, dict(self.overrides))
 
 
 def env_settings(file: str, env: str) -> dict[str, Any]:
-    """One settings file's `default:` section updated with its `env:` section."""
+    """One settings file's `default:` section with its `env:` section merged on top at every depth."""
     raw = yaml.safe_load((CONFIG_DIR / file).read_text())
-    return {**raw["default"], **(raw.get(env) or {})}
+    return deep_merge(raw["default"], raw.get(env) or {})
+
+
+def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """`override` on top of `base` at every depth: a nested section keeps the keys it does not set
+    (a `hopper: {ppo: {n_epochs: 5}}` section keeps the method's `learning_rate_schedule`).
+
+    Eight lines rather than OmegaConf: its untyped configs check no types, so `--set`'s validation
+    would be ours anyway, and the dependency list stays the one the project chose."""
+    out = dict(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out

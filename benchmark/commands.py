@@ -19,6 +19,10 @@ def add_commands(sub) -> None:
     r.add_argument("--suite", help="a named grid from benchmark/configs/suites")
     r.add_argument("--preset", default="quick", help="smoke | quick | paper (default quick)")
     r.add_argument("--steps", type=int, help="override the preset's budget")
+    r.add_argument("--set", dest="overrides", action="append", metavar="KEY=VALUE",
+                   help="override a method or learner setting, e.g. ppo.n_epochs=5 (repeatable; checked "
+                   "against the settings that exist; part of the run id)")
+    r.add_argument("--label", help="name this variant in runs.csv, tables and figures (part of the run id)")
     r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     r.add_argument("--backend", default="local",
                    help="local (a process pool) | ray (Ray tasks) | slurm (a submitit job array); default local")
@@ -180,7 +184,8 @@ def cmd_run(args) -> int:
             raise UserError("give --algo and --env (names, comma-separated, or all), or --suite NAME")
         grid = make_grid(args.algo, args.env, args.noise, 3 if args.seeds is None else args.seeds)
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
-    specs = grid_specs(grid, args.preset, args.steps)
+    from benchmark.overrides import check_label, parse_overrides
+    specs = grid_specs(grid, args.preset, args.steps, parse_overrides(args.overrides), check_label(args.label))
     if args.dry_run:
         from benchmark.sweep import dry_run
         print(dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers)))

@@ -136,7 +136,8 @@ def run_config(spec: RunSpec) -> dict[str, Any]:
 
 def base_result(spec: RunSpec) -> dict[str, Any]:
     """The keys of result.json that every run has, whatever its outcome."""
-    return {"run_id": spec.run_id, "algo": spec.algo, "env": spec.env, "noise": spec.noise,
+    return {"run_id": spec.run_id, "algo": spec.algo, "label": spec.label, "config_id": spec.config_id,
+            "env": spec.env, "noise": spec.noise,
             "seed": spec.seed, "preset": spec.preset, "budget": spec.budget,
             "budget_unit": spec.budget_unit}
 
@@ -152,7 +153,7 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
     result = base_result(spec)
     try:
         ctx = RunContext(spec, staging, side_by_side_eval)
-        ctx.log(f"start {spec.label} ({spec.preset}, {spec.budget} {spec.budget_unit})")
+        ctx.log(f"start {spec.title} ({spec.preset}, {spec.budget} {spec.budget_unit})")
         get_algorithm(spec.algo).train(ctx)
         if ctx.final is None:
             raise RuntimeError(f"algorithm {spec.algo!r} returned without calling ctx.finish(policy)")

@@ -1,4 +1,9 @@
-"""A run is a pure function of its resolved spec; its id is a hash of that spec."""
+"""A run is a pure function of its resolved spec; its id is a hash of that spec.
+
+Its config id hashes the same spec without seed, env and noise (and the variant's name): runs
+that share it were made with the same method and learner settings, budget and protocol, so the
+report may pool them in one cell; runs that do not are never averaged together.
+"""
 from __future__ import annotations
 
 import hashlib
@@ -8,6 +13,7 @@ from typing import Any
 
 from algorithms import get_algorithm
 from benchmark.errors import UserError
+from benchmark.overrides import Overrides, apply_overrides, flatten
 from benchmark.presets import get_preset
 from benchmark.tasks import get_task
 from datasets.noise import canonical_noise
@@ -30,15 +36,20 @@ class RunSpec:
     dataset: str
     dataset_sha256: str
     config: dict[str, Any] = field(hash=False)
+    label: str = ""  # `--label`: names a variant in runs.csv, tables and figures ("" = the defaults)
+    overrides: dict[str, Any] = field(default_factory=dict, hash=False)  # `--set`, already in `config`
 
     @property
     def run_id(self) -> str:
-        blob = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+        return run_id_of(asdict(self))
 
     @property
-    def label(self) -> str:
-        return f"{self.algo} {self.env} {self.noise} seed{self.seed}"
+    def config_id(self) -> str:
+        return config_id_of(asdict(self))
+
+    @property
+    def title(self) -> str:
+        return f"{self.algo}{f'[{self.label}]' if self.label else ''} {self.env} {self.noise} seed{self.seed}"
 
     def eval_points(self) -> list[int]:
         """Budget values at which the learning curve is sampled (evenly spaced, ending at budget)."""
@@ -46,18 +57,42 @@ class RunSpec:
                        for k in range(self.evaluations)})
 
 
+def _digest(fields: dict[str, Any]) -> str:
+    blob = json.dumps(fields, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def run_id_of(spec: dict[str, Any]) -> str:
+    """The run id of a spec (as in config.json). `overrides` is left out (its values are in
+    `config`), and an empty label too, so runs made before labels existed keep their ids."""
+    return _digest({k: v for k, v in spec.items() if k != "overrides" and not (k == "label" and not v)})
+
+
+def config_id_of(spec: dict[str, Any]) -> str:
+    """What runs pooled in one report cell must share: the spec without seed, env, noise, label."""
+    return _digest({k: v for k, v in spec.items() if k not in ("seed", "env", "noise", "label", "overrides")})[:8]
+
+
 def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: int | None = None,
-              dataset: str | None = None) -> RunSpec:
+              dataset: str | None = None, overrides: Overrides | None = None, label: str = "") -> RunSpec:
+    """The resolved spec; `overrides` ({key: (text, value)}, `bench run --set`) change the settings
+    the algorithm has (see benchmark/overrides.py)."""
     algorithm, task, budget = get_algorithm(algo), get_task(env), get_preset(preset)
     if seed < 0:
         raise UserError(f"seed must be >= 0, got {seed}")
     if steps is not None and steps < 1:
         raise UserError(f"--steps must be a positive number, got {steps}")
     dataset = dataset or default_dataset_id(task.name)
+    base = algorithm.config(task.name)
+    config = apply_overrides(base, overrides or {}, algorithm.name)
+    before = flatten(base)
+    applied = {k: v for k, v in flatten(config).items() if k not in before or before[k] != v}
     total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)
     return RunSpec(
         algo=algorithm.name, env=task.name, noise=canonical_noise(noise), seed=seed, preset=budget.name,
         budget=int(total), budget_unit="updates" if algorithm.offline else "env_steps",
         evaluations=budget.evaluations, eval_episodes=budget.eval_episodes,
         final_eval_episodes=budget.final_eval_episodes, demo_episodes=DEMO_EPISODES,
-        dataset=dataset, dataset_sha256=dataset_fingerprint(dataset), config=algorithm.config(task.name))
+        dataset=dataset, dataset_sha256=dataset_fingerprint(dataset), config=config, label=label,
+        overrides=applied)
+

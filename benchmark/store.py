@@ -12,8 +12,9 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.atomic import write_text
+from benchmark.spec import config_id_of
 
-RUNS_CSV_COLUMNS = ["run_id", "algo", "env", "noise", "seed", "status", "return_mean", "return_std",
+RUNS_CSV_COLUMNS = ["run_id", "algo", "label", "config_id", "env", "noise", "seed", "status", "return_mean", "return_std",
                     "normalized_return", "best_return", "best_normalized_return", "env_steps",
                     "forward_displacement", "forward_velocity", "stands_still", "budget", "budget_unit", "preset", "wall_s", "error"]
 
@@ -29,10 +30,21 @@ def finished_results(out_dir: Path) -> dict[str, dict]:
     return results
 
 
+def run_identity(run_dir: Path) -> dict[str, str]:
+    """A run's label and config id, from its config.json (so runs made before either existed get
+    them too); empty when config.json is unreadable."""
+    try:
+        spec = json.loads((run_dir / "config.json").read_text())["spec"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError):
+        return {"label": "", "config_id": ""}
+    return {"label": spec.get("label", ""), "config_id": config_id_of(spec)}
+
+
 def write_runs_csv(out_dir: Path) -> Path:
-    rows = list(finished_results(out_dir).values())
+    rows = [{**result, **run_identity(out_dir / "runs" / run_id)}
+            for run_id, result in finished_results(out_dir).items()]
     frame = pd.DataFrame(rows, columns=RUNS_CSV_COLUMNS)
-    frame = frame.sort_values(["algo", "env", "noise", "seed", "run_id"], kind="stable")
+    frame = frame.sort_values(["algo", "label", "env", "noise", "seed", "run_id"], kind="stable")
     path = out_dir / "runs.csv"
     write_text(path, frame.to_csv(index=False, float_format="%.6g"))
     return path

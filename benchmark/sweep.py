@@ -12,6 +12,7 @@ from pathlib import Path
 from algorithms import ALGORITHMS, METHODS
 from benchmark.errors import UserError, unknown
 from benchmark.executors import make_executor
+from benchmark.overrides import Overrides, check_overrides
 from benchmark.spec import RunSpec, make_spec
 from benchmark.store import finished_results, write_runs_csv
 from benchmark.tasks import tasks
@@ -47,8 +48,14 @@ def make_grid(algos, envs, noises, seeds: int) -> Grid:
                 expand(noises, PAPER_NOISES, "noise", None), seeds)
 
 
-def grid_specs(grid: Grid, preset: str, steps: int | None) -> list[RunSpec]:
-    return [make_spec(a, e, n, s, preset, steps)
+def grid_specs(grid: Grid, preset: str, steps: int | None, overrides: Overrides | None = None,
+               label: str = "") -> list[RunSpec]:
+    """Every run of the grid; `overrides` (`--set`, checked against the grid's algorithms first)
+    and `label` (`--label`) make the sweep a named variant."""
+    if overrides:
+        for note in check_overrides({a: ALGORITHMS[a].config(grid.envs[0]) for a in grid.algos}, overrides):
+            print(f"bench run: {note}", file=sys.stderr)
+    return [make_spec(a, e, n, s, preset, steps, overrides=overrides, label=label)
             for a in grid.algos for e in grid.envs for n in grid.noises for s in range(grid.seeds)]
 
 
@@ -63,7 +70,7 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
     env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
     cost = {s.run_id: core_seconds(s.algo, s.budget, s.budget_unit) for s in pending}
-    lines = [f"  {s.run_id}  {s.label}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
+    lines = [f"  {s.run_id}  {s.title}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
              for s in pending]
     per_algo: dict[str, float] = {}
     for s in pending:

@@ -1,5 +1,6 @@
 """`bench report` on a small committed results folder (made by `bench run --preset smoke`)."""
 import hashlib
+import json
 import shutil
 from pathlib import Path
 
@@ -31,7 +32,8 @@ def test_report_from_the_fixture(tmp_path):
     assert _digest(FIXTURE) == before  # a pure function of the store
     md = (out / "table1.md").read_text()
     assert "| dida | gail | bc | dida-no-das |" in md  # the paper's order, then the rest
-    assert "0 of 16 cells missing" in md
+    assert "Coverage of the paper's Table 1: 6 of 72 cells (dida 2 of 12, gwil 0 of 12, sail 0 of 12, " \
+           "tpil 0 of 12, gail 2 of 12, bc 2 of 12)" in md
     table = pd.read_csv(out / "table1.csv")
     assert set(table.seeds) == {2}
     stats_md = (out / "stats.md").read_text()
@@ -50,8 +52,38 @@ def test_partial_and_combined_folders(tmp_path):
     out2 = tmp_path / "partial-only"
     run_bench("report", "--in", str(partial), "--out", str(out2), "--no-state-tsne", check=True)
     md = (out2 / "table1.md").read_text()
-    assert "1 of 16 cells missing" in md
+    assert "5 of 72 cells" in md and "gail 1 of 12" in md
     assert "| shuffle | " in md and "| — |" in md
+
+
+def _edit_spec(folder: Path, algo: str, noise: str, seed: int, edit) -> str:
+    """Change one run's recorded spec (as if it had been made with other settings); its run id."""
+    runs = pd.read_csv(folder / "runs.csv")
+    run_id = runs[(runs.algo == algo) & (runs.noise == noise) & (runs.seed == seed)].run_id.item()
+    path = folder / "runs" / run_id / "config.json"
+    config = json.loads(path.read_text())
+    edit(config["spec"])
+    path.write_text(json.dumps(config))
+    return run_id
+
+
+def test_runs_with_different_settings_are_never_pooled(tmp_path):
+    mixed = tmp_path / "mixed"
+    shutil.copytree(FIXTURE, mixed)
+    changed = _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec["config"]["ppo"].update(n_epochs=5))
+    run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
+    md = (mixed / "report" / "table1.md").read_text()
+    assert "| hopper | shuffle | **136.8 ± 82.4** | configs differ ‡ |" in md  # refused, not averaged
+    refused = md.split("## Cells refused")[1]
+    assert "hopper / shuffle / gail" in refused and changed in refused
+    table = pd.read_csv(mixed / "report" / "table1.csv")
+    assert not ((table.algo == "gail") & (table.noise == "shuffle")).any()
+
+    _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec.update(label="short"))
+    run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
+    table = pd.read_csv(mixed / "report" / "table1.csv").set_index(["noise", "algo"])
+    assert table.loc[("shuffle", "gail"), "seeds"] == 1 and table.loc[("shuffle", "gail[short]"), "seeds"] == 1
+    assert "Cells refused" not in (mixed / "report" / "table1.md").read_text()
 
 
 def test_missing_data_is_skipped_with_a_note(tmp_path):

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
+from benchmark.report.stats import (aggregate, bootstrap_interval, interval_informative, iqm, mean,
+                                    performance_profile, probability_of_improvement,
                                     probability_of_improvement_interval)
 
 
@@ -33,3 +34,16 @@ def test_bootstrap_intervals_contain_the_point_and_collapse_without_spread():
     assert bootstrap_interval([np.array([0.2]), np.array([0.4])], mean) == (pytest.approx(0.3), pytest.approx(0.3))
     lo, hi = probability_of_improvement_interval([np.array([5.0, 6.0])], [np.array([1.0, 2.0])], n_resamples=200)
     assert lo == hi == 1.0
+
+
+def test_intervals_need_five_runs_per_task():
+    assert not interval_informative([np.ones(5), np.ones(4)])
+    assert interval_informative([np.ones(5), np.ones(6)], [np.ones(5)])
+
+
+def test_performance_profile_exact_and_banded():
+    tasks = [np.array([0.0, 0.5, 1.0, 1.0]), np.array([0.2, 0.8])]
+    profile, low, high = performance_profile(tasks, np.array([-0.1, 0.1, 0.6, 1.0]), n_resamples=300)
+    # task 1: above -0.1: 4/4, 0.1: 3/4, 0.6: 2/4, 1.0: 0; task 2: 1, 1, 1/2, 0; tasks weigh alike
+    assert profile == pytest.approx([1.0, 0.875, 0.5, 0.0])
+    assert np.all(low <= profile) and np.all(profile <= high) and low[0] == high[0] == 1.0 and high[3] == 0.0

@@ -17,18 +17,39 @@ def test_cells_with_paper_numbers_and_differences():
     table = cell_table(_runs()).set_index(["env", "noise", "algo"])
     cell = table.loc[("hopper", "shuffle", "dida")]
     assert cell.seeds == 2 and cell.return_mean == 2100.0 and cell.return_std == 100.0
-    assert cell.paper_return_mean == 2248.1 and round(cell.difference, 1) == -148.1
+    assert cell.paper_return_mean == 2248.1
+    # normalised: ours (2000 + 2200) / 2 / 3000 = 0.7; the paper's with its expert 1813.6 and our
+    # random policy 16.67: (2248.1 - 16.67) / (1813.6 - 16.67) = 1.241801
+    assert abs(cell.paper_normalized - 2231.43 / 1796.93) < 1e-9
+    assert abs(cell.difference - (0.7 - 2231.43 / 1796.93)) < 1e-9
 
 
 def test_markdown_bold_best_missing_and_paper():
     md = table1_markdown(cell_table(_runs()), n_failed=1)
     first = md.split("## Normalised")[0]
-    assert "| hopper (expert 3393.7, paper 1813.6) | shuffle | **2100.0 ± 100.0** | 400.0 ± 100.0 |" in first
-    assert "| hopper (expert 3393.7, paper 1813.6) | none | — | 1000.0 ± 0.0 |" in first  # one method: no bold
-    assert "1 of 4 cells missing" in first and "1 failed runs excluded" in first
+    assert "| hopper | shuffle | **2100.0 ± 100.0** | 400.0 ± 100.0 |" in first
+    assert "| hopper | none | — | 1000.0 ± 0.0 |" in first  # one method: no bold
+    assert "our expert 3393.7, the paper's 1813.6" in first and first.count("3393.7") == 1  # said once
+    assert "Coverage of the paper's Table 1: 3 of 72 cells (dida 1 of 12, gwil 0 of 12" in first
+    assert "gail 2 of 12, bc 0 of 12)" in first and "1 failed runs excluded" in first
     paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
     assert "**2248.1 ± 475.8**" in paper and "1708.4 ± 436.8" in paper
-    assert "| shuffle | -148.1 | +83.9 |" in md.split("## Ours minus")[1]  # 2100 - 2248.1, 400 - 316.1
+    # normalised: 0.7 - 1.2418 and 400 / 3000 - (316.1 - 16.67) / 1796.93
+    assert "| hopper | shuffle | -0.54 | -0.03 |" in md.split("## Ours minus")[1]
+
+
+def test_noise_labels_carry_their_parameters():
+    md = table1_markdown(cell_table(_runs().replace({"noise": {"none": "gaussian"}})))
+    assert "| hopper | gaussian (mu=0, sigma=0.1) |" in md
+
+
+def test_the_paper_value_is_shown_once_per_method():
+    runs = _runs()
+    twice = pd.concat([runs, runs[runs.algo == "gail"].assign(algo="gail@paper")])
+    md = table1_markdown(cell_table(twice))
+    paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
+    assert paper.count("316.1 ± 463.0") == 1 and "| env | noise | dida | gail |\n" in paper
+    assert md.split("## The paper's")[0].count("| gail | gail@paper |") == 2  # ours: both columns, both tables
 
 
 def test_latex_is_booktabs_with_bold():

@@ -23,12 +23,4 @@ default:
     learning_starts: 10000
 swimmer:
   sac:
-    hidden: [256, 256]
-    activation: relu
-    learning_rate: 3.0e-4
-    buffer_size: 1000000
-    batch_size: 256
-    tau: 0.005
-    gamma: 0.9999
-    ent_coef: auto
-    learning_starts: 10000
+    gamma: 0.9999  # merged into the default sac section, which keeps its other keys

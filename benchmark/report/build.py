@@ -9,34 +9,38 @@ import pandas as pd
 from benchmark.atomic import write_text
 from benchmark.paths import PROJECT_ROOT
 from benchmark.report import figures
-from benchmark.report.load import Results, load_results
-from benchmark.report.stats import (aggregate, bootstrap_interval, iqm, mean, probability_of_improvement,
-                                    probability_of_improvement_interval)
+from benchmark.report.load import Results, load_results, task_scores
+from benchmark.report.stats import (MIN_RUNS_FOR_INTERVAL, aggregate, bootstrap_interval, interval_informative, iqm,
+                                    mean, probability_of_improvement, probability_of_improvement_interval)
 from benchmark.report.tables import cell_table, method_order, standing_flags, table1_latex, table1_markdown
 
 
-def task_scores(runs: pd.DataFrame, algo: str, cells: list[tuple[str, str]] | None = None) -> list:
-    """Per-task arrays of normalised scores (one entry per seed) for `algo`."""
-    sub = runs[runs.algo == algo]
-    cells = cells or sorted(set(zip(sub.env, sub.noise)))
-    return [sub[(sub.env == e) & (sub.noise == n)].sort_values("seed").normalized_return.to_numpy() for e, n in cells]
+NOT_INFORMATIVE = f"n/a (< {MIN_RUNS_FOR_INTERVAL} runs per task)"
+
+
+def _interval(tasks, statistic) -> str:
+    if not interval_informative(tasks):
+        return NOT_INFORMATIVE
+    low, high = bootstrap_interval(tasks, statistic)
+    return f"[{low:.3f}, {high:.3f}]"
 
 
 def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
     lines = ["# Aggregate statistics of normalised scores",
              "Normalised score (R - R_random) / (R_expert - R_random) of the final return. Intervals: 95% "
-             "stratified bootstrap over seeds within each task (task = env x noise; 2000 resamples, seed 0).",
+             "stratified bootstrap over seeds within each task (task = env x noise; 2000 resamples, seed 0), "
+             f"given only where every task has at least {MIN_RUNS_FOR_INTERVAL} runs: with fewer, the "
+             "bootstrap has too few distinct resamples and its interval would claim a certainty the runs "
+             "do not have. Performance profiles: figures/performance_profiles.png.",
              "`standing`: runs whose final policy stands still (benchmark/standing.py); their scores (~0.29 "
              "on Hopper) are in the statistics as returns, but they are not imitation.",
              "", "| method | tasks | runs | standing | IQM [95% CI] | mean [95% CI] |", "|---|---|---|---|---|---|"]
     standing = runs.assign(stands_still=standing_flags(runs)).groupby("algo").stands_still.sum()
     for algo in method_order(runs.algo):
         tasks = task_scores(runs, algo)
-        iq, iq_ci = aggregate(tasks, iqm), bootstrap_interval(tasks, iqm)
-        mu, mu_ci = aggregate(tasks, mean), bootstrap_interval(tasks, mean)
         lines.append(f"| {algo} | {len(tasks)} | {sum(len(t) for t in tasks)} | {int(standing.get(algo, 0))} "
-                     f"| {iq:.3f} [{iq_ci[0]:.3f}, {iq_ci[1]:.3f}] "
-                     f"| {mu:.3f} [{mu_ci[0]:.3f}, {mu_ci[1]:.3f}] |")
+                     f"| {aggregate(tasks, iqm):.3f} {_interval(tasks, iqm)} "
+                     f"| {aggregate(tasks, mean):.3f} {_interval(tasks, mean)} |")
     lines += ["", f"## Probability that {reference} improves on each method",
               f"P({reference} > X): over the tasks both have, the chance that a random seed of {reference} "
               "scores above a random seed of X (ties count one half), with a 95% stratified bootstrap interval.", ""]
@@ -53,8 +57,12 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
             lines.append(f"| {algo} | 0 | — |")
             continue
         x, y = task_scores(runs, reference, common), task_scores(runs, algo, common)
-        p, (lo, hi) = probability_of_improvement(x, y), probability_of_improvement_interval(x, y)
-        lines.append(f"| {algo} | {len(common)} | {p:.3f} [{lo:.3f}, {hi:.3f}] |")
+        p = probability_of_improvement(x, y)
+        if interval_informative(x, y):
+            lo, hi = probability_of_improvement_interval(x, y)
+            lines.append(f"| {algo} | {len(common)} | {p:.3f} [{lo:.3f}, {hi:.3f}] |")
+        else:
+            lines.append(f"| {algo} | {len(common)} | {p:.3f} {NOT_INFORMATIVE} |")
     return "\n".join(lines) + "\n"
 
 
@@ -87,7 +95,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         notes.append("no finished ok runs: tables and figures skipped")
         return written, notes
     table = cell_table(results.runs)
-    for name, text in (("table1.md", table1_markdown(table, len(results.failed))),
+    for name, text in (("table1.md", table1_markdown(table, len(results.failed), results.refused)),
                        ("table1.tex", table1_latex(table)),
                        ("stats.md", stats_markdown(results.runs))):
         write_text(out / name, text)
@@ -96,7 +104,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
     written.append(out / "table1.csv")
     write_text(out / "costs.md", costs_markdown(results.runs))
     written.append(out / "costs.md")
-    makers = [figures.learning_curves, figures.p_acc_curve, figures.dida_embeddings,
+    makers = [figures.learning_curves, figures.performance_profiles, figures.p_acc_curve, figures.dida_embeddings,
               figures.ablation_bars, figures.gaussian_scale]
     for make in makers:
         paths, note = make(results, out / "figures")

@@ -39,6 +39,36 @@ def _grid(n: int, width: float = COLUMN_WIDTH, cols: int = 3, height: float = 1.
     return fig, axes.ravel()
 
 
+def performance_profiles(results: Results, out: Path) -> tuple[list[Path], str | None]:
+    """Agarwal et al. (2021): per method, the fraction of runs above each normalised score, over the
+    tasks it was run on, with a 95% stratified bootstrap band; the standing level marked per env."""
+    from benchmark.report.load import task_scores
+    from benchmark.report.stats import performance_profile
+
+    runs = results.runs.dropna(subset=["normalized_return"])
+    if runs.empty:
+        return [], "performance profiles: no normalised scores"
+    scores = runs.normalized_return
+    thresholds = np.linspace(min(0.0, scores.min()), max(1.0, scores.max()), 101)
+    fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.4))
+    for i, algo in enumerate(method_order(runs.algo)):
+        per_task = task_scores(runs, algo)
+        profile, low, high = performance_profile(per_task, thresholds)
+        ax.plot(thresholds, profile, color=f"C{i}", lw=1, label=f"{algo} ({len(per_task)} tasks)")
+        ax.fill_between(thresholds, low, high, color=f"C{i}", alpha=0.2, lw=0)
+    for env in sorted(set(runs.env)):
+        task = tasks()[env]
+        standing = task.normalize(task.standing_return) if task.standing_return is not None else None
+        if standing is not None:
+            ax.axvline(standing, color="grey", ls="-.", lw=0.8)
+            ax.text(standing, 1.02, f"{env} standing", fontsize=6, color="grey", ha="center")
+    ax.set_xlabel("normalised score τ")
+    ax.set_ylabel("fraction of runs with score > τ")
+    ax.set_ylim(0, 1.08)
+    ax.legend(frameon=False, fontsize=6)
+    return save(fig, out, "performance_profiles"), None
+
+
 def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None]:
     curves = results.curves()
     online = curves[curves.env_steps > 0] if not curves.empty else curves

@@ -7,13 +7,15 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.errors import UserError
+from benchmark.store import run_identity
 
 
 @dataclass(frozen=True)
 class Results:
-    runs: pd.DataFrame  # one row per finished ok run: runs.csv columns + `folder`
+    runs: pd.DataFrame  # one row per finished ok run: runs.csv columns + `folder`; `algo` is the column
     failed: pd.DataFrame  # the failed runs, reported but never averaged
     folders: tuple[Path, ...]
+    refused: pd.DataFrame  # ok runs of cells whose runs differ in settings: listed, never pooled
 
     def curves(self) -> pd.DataFrame:
         """Every run's metrics.csv stacked, with algo, env, noise, seed attached."""
@@ -49,9 +51,27 @@ def load_results(folders: list[Path]) -> Results:
     runs = pd.concat(frames, ignore_index=True).drop_duplicates("run_id")
     for col in ("return_mean", "return_std", "normalized_return", "best_return", "best_normalized_return"):
         runs[col] = pd.to_numeric(runs[col], errors="coerce")
-    # one column per method and budget: a method run at several presets gets one column each
-    presets = runs.groupby("algo").preset.nunique()
-    mixed = runs.algo.map(presets) > 1
-    runs.loc[mixed, "algo"] = runs.loc[mixed, "algo"] + "@" + runs.loc[mixed, "preset"]
-    ok = runs[runs.status == "ok"].reset_index(drop=True)
-    return Results(ok, runs[runs.status != "ok"].reset_index(drop=True), tuple(folders))
+    identity = pd.DataFrame([run_identity(Path(f) / "runs" / r) for f, r in zip(runs.folder, runs.run_id)],
+                            index=runs.index, columns=["label", "config_id"])
+    runs[["label", "config_id"]] = identity  # from config.json: runs.csv files older than the columns lack them
+    runs["method"] = runs.algo
+    runs["algo"] = column_names(runs)
+    ok = runs[runs.status == "ok"]
+    configs = ok.groupby(["algo", "env", "noise"]).config_id.transform("nunique")
+    return Results(ok[configs == 1].reset_index(drop=True), runs[runs.status != "ok"].reset_index(drop=True),
+                   tuple(folders), ok[configs > 1].reset_index(drop=True))
+
+
+def column_names(runs: pd.DataFrame) -> pd.Series:
+    """The report's column per run: the method, `[label]` for a named variant (`bench run
+    --label`), and `@preset` where one of them was run at several presets."""
+    names = runs.algo + runs.label.map(lambda label: f"[{label}]" if label else "")
+    presets = runs.groupby(names).preset.transform("nunique")
+    return names.where(presets == 1, names + "@" + runs.preset)
+
+
+def task_scores(runs: pd.DataFrame, algo: str, cells: list[tuple[str, str]] | None = None) -> list:
+    """Per-task arrays of normalised scores (one entry per seed) for `algo`."""
+    sub = runs[runs.algo == algo]
+    cells = cells or sorted(set(zip(sub.env, sub.noise)))
+    return [sub[(sub.env == e) & (sub.noise == n)].sort_values("seed").normalized_return.to_numpy() for e, n in cells]

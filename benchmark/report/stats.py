@@ -12,6 +12,14 @@ import numpy as np
 from scipy import stats  # trim_mean
 
 Tasks = Sequence[np.ndarray]  # one 1-D array of per-seed scores per task
+MIN_RUNS_FOR_INTERVAL = 5  # per task: below it a bootstrap over seeds has too few distinct resamples
+
+
+def interval_informative(*task_sets: Tasks) -> bool:
+    """A stratified bootstrap resamples seeds within a task; with fewer than 5 runs per task it
+    has so few distinct resamples that its interval (e.g. [1.000, 1.000] from 3 runs) claims a
+    certainty the data do not have."""
+    return all(len(t) >= MIN_RUNS_FOR_INTERVAL for tasks in task_sets for t in tasks)
 
 
 def iqm(scores: np.ndarray, axis: int | None = None):
@@ -62,3 +70,16 @@ def probability_of_improvement_interval(x_tasks: Tasks, y_tasks: Tasks, n_resamp
     draws = [probability_of_improvement([rng.choice(x, len(x)) for x in xs], [rng.choice(y, len(y)) for y in ys])
              for _ in range(n_resamples)]
     return float(np.percentile(draws, 2.5)), float(np.percentile(draws, 97.5))
+
+
+def performance_profile(tasks: Tasks, thresholds: np.ndarray, n_resamples: int = 2000,
+                        seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The fraction of runs scoring above each threshold (Agarwal et al. 2021, with every task
+    weighted alike), and its 95% stratified bootstrap band: (profile, low, high)."""
+    rng = np.random.default_rng(seed)
+    arrays = [np.asarray(t, dtype=float) for t in tasks]
+    tau = np.asarray(thresholds, dtype=float)
+    profile = np.mean([(t[:, None] > tau[None, :]).mean(axis=0) for t in arrays], axis=0)
+    draws = np.mean([(t[rng.integers(0, len(t), size=(n_resamples, len(t)))][:, :, None] > tau).mean(axis=1)
+                     for t in arrays], axis=0)  # (resamples, thresholds)
+    return profile, np.percentile(draws, 2.5, axis=0), np.percentile(draws, 97.5, axis=0)

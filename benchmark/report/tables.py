@@ -14,10 +14,11 @@ import pandas as pd
 
 from benchmark.paths import CONFIG_DIR
 from benchmark.tasks import tasks
-from datasets.noise import PAPER_NOISES
+from datasets.noise import PAPER_NOISES, parse_noise
 
 PAPER_METHOD_ORDER = ("dida", "gwil", "sail", "tpil", "gail", "bc")
 DASH = "—"
+MIXED = "configs differ ‡"
 STANDING_MARK = "†"
 PAPER_STANDING_TOLERANCE = 0.05  # of the env's standing return, for the mean's distance and the std
 
@@ -27,8 +28,8 @@ def paper_table() -> pd.DataFrame:
 
 
 def base_method(column: str) -> str:
-    """'gail@quick' -> 'gail' (the report labels a method run at several presets by preset)."""
-    return column.split("@")[0]
+    """'gail[short]@quick' -> 'gail' (a column names the method, its variant label and its preset)."""
+    return column.split("@")[0].split("[")[0]
 
 
 def method_order(algos) -> list[str]:
@@ -62,10 +63,37 @@ def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
     table["method"] = table.algo.map(base_method)
     table = table.merge(paper[["env", "noise", "algo", "paper_return_mean", "paper_return_std"]]
                         .rename(columns={"algo": "method"}), on=["env", "noise", "method"], how="left")
-    table["difference"] = table.return_mean - table.paper_return_mean
+    table["paper_normalized"] = [paper_normalized(e, m) for e, m in zip(table.env, table.paper_return_mean)]
+    table["difference"] = table.normalized_mean - table.paper_normalized
     table["paper_standing"] = [paper_stands(e, m, sd) for e, m, sd in
                                zip(table.env, table.paper_return_mean, table.paper_return_std)]
     return table
+
+
+def paper_normalized(env: str, paper_return: float) -> float:
+    """A paper return normalised with the paper's expert (and our random policy: the paper gives
+    none), so that it compares with our normalised scores, whose expert is ours."""
+    task = tasks()[env]
+    if pd.isna(paper_return) or task.paper_expert_return is None or task.random_return is None:
+        return float("nan")
+    return (paper_return - task.random_return) / (task.paper_expert_return - task.random_return)
+
+
+def coverage(table: pd.DataFrame) -> tuple[int, int, dict[str, tuple[int, int]]]:
+    """Cells of the paper's Table 1 that these results fill (a cell counts once, whatever columns
+    of its method fill it): (filled, 72, {method: (filled, 12)})."""
+    paper = paper_table()
+    cells = set(zip(paper.env, paper.noise, paper.method))
+    filled = cells & set(zip(table.env, table.noise, table.algo.map(base_method)))
+    per_method = {m: (sum(1 for c in filled if c[2] == m), sum(1 for c in cells if c[2] == m))
+                  for m in PAPER_METHOD_ORDER}
+    return len(filled), len(cells), per_method
+
+
+def noise_label(noise: str) -> str:
+    """'gaussian' -> 'gaussian (mu=0, sigma=0.1)': a noise with its parameters, defaults included."""
+    name, params = parse_noise(noise)
+    return f"{name} ({', '.join(f'{k}={v:g}' for k, v in sorted(params.items()))})" if params else name
 
 
 def standing_flags(runs: pd.DataFrame) -> pd.Series:
@@ -107,11 +135,18 @@ def _markdown(header: list[str], body: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def _expert_label(env: str) -> str:
-    task = tasks()[env]
-    ours = f"{task.expert_return:.1f}" if task.expert_return is not None else "?"
-    paper = f", paper {task.paper_expert_return:.1f}" if task.paper_expert_return is not None else ""
-    return f"{env} (expert {ours}{paper})"
+def _experts_line(envs) -> str:
+    """Each env's experts, said once: ours (what our scores are normalised by) and the paper's."""
+    parts = []
+    for env in envs:
+        task = tasks()[env]
+        ours = f"{task.expert_return:.1f}" if task.expert_return is not None else "?"
+        paper = f", the paper's {task.paper_expert_return:.1f}" if task.paper_expert_return is not None else ""
+        parts.append(f"{env}: our expert {ours}{paper}, random policy {task.random_return:.1f}"
+                     if task.random_return is not None else f"{env}: our expert {ours}{paper}")
+        if task.standing_return is not None:
+            parts[-1] += f", standing policy {task.standing_return:.1f}"
+    return "Experts (return over 100 clean episodes): " + "; ".join(parts) + "."
 
 
 def _marked(fmt, r) -> bool:
@@ -138,33 +173,73 @@ def _paper(r):
 
 
 def _difference(r):
-    return (DASH, None) if pd.isna(r.difference) else (f"{r.difference:+.1f}", None)
+    return (DASH, None) if pd.isna(r.difference) else (f"{r.difference:+.2f}{_ours_mark(r)}", None)
 
 
-def table1_markdown(table: pd.DataFrame, n_failed: int = 0) -> str:
-    algos, rows = method_order(table.algo), row_order(zip(table.env, table.noise))
+def paper_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """One column per method for the paper's numbers (our columns may repeat a method at several
+    presets or labels; the paper's value is shown once)."""
+    first = table[table.method.isin(PAPER_METHOD_ORDER)].drop_duplicates(["env", "noise", "method"]).copy()
+    first["algo"] = first.method
+    return first
+
+
+def refused_lines(refused: pd.DataFrame) -> list[str]:
+    """The cells left empty because their runs were made with different settings, and which runs."""
+    lines = []
+    for (algo, env, noise), cell in refused.groupby(["algo", "env", "noise"]):
+        configs = "; ".join(f"config {cid}: runs {', '.join(sorted(g.run_id))}" for cid, g in cell.groupby("config_id"))
+        lines.append(f"- {env} / {noise} / {algo}: {configs}")
+    return lines
+
+
+def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFrame | None = None) -> str:
+    refused = refused if refused is not None else pd.DataFrame(columns=["algo", "env", "noise", "config_id", "run_id"])
+    algos = method_order([*table.algo, *refused.algo])
+    rows = row_order([*zip(table.env, table.noise), *zip(refused.env, refused.noise)])
     header = ["env", "noise", *algos]
-    label = lambda body: [[_expert_label(e), n, *cells] for (e, n), cells in zip(rows, body)]
-    total = len(rows) * len(algos)
-    missing = total - len(table)
+    mixed = set(zip(refused.env, refused.noise, refused.algo))
+
+    def label(body, columns=algos):
+        out = []
+        for (env, noise), cells in zip(rows, body):
+            cells = [MIXED if (env, noise, a) in mixed else c for a, c in zip(columns, cells)]
+            out.append([env, noise_label(noise), *cells])
+        return out
+
+    filled, cells, per_method = coverage(table)
+    per = ", ".join(f"{m} {k} of {n}" for m, (k, n) in per_method.items())
     seeds = sorted(table.seeds.unique())
+    paper = paper_columns(table)
+    paper_algos = method_order(paper.algo)
+    envs = list(dict.fromkeys(e for e, _ in rows))
     parts = [
         "# Table 1: final return on the clean env (mean ± std over seeds)",
         f"Final return: the trained policy's mean true return over the preset's final evaluation "
         f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold. "
-        f"{missing} of {total} cells missing (—){f'; {n_failed} failed runs excluded' if n_failed else ''}.",
+        f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
+        f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
+        f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}).",
+        _experts_line(envs),
         f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives through its "
         f"episodes without moving forward, benchmark/standing.py): standing is not imitation, so such "
         f"a cell is never bold. In the paper's table, {STANDING_MARK} marks a cell at the env's "
         f"standing level (mean within 5% of the standing return, std under 5% of it).",
         _markdown(header, label(_grid(table, rows, algos, _returns))),
-        "## Normalised score (R - R_random) / (R_expert - R_random)",
+        "## Normalised score (R - R_random) / (R_expert - R_random), with our expert",
         _markdown(header, label(_grid(table, rows, algos, _normalized))),
-        "## The paper's Table 1 (its expert: Hopper 1813.6, Swimmer 122.8)",
-        _markdown(header, label(_grid(table, rows, algos, _paper))),
-        "## Ours minus the paper (return; our experts are stronger, compare normalised scores)",
+        "## The paper's Table 1 (returns)",
+        _markdown(["env", "noise", *paper_algos], label(_grid(paper, rows, paper_algos, _paper), paper_algos)),
+        "## Ours minus the paper, in normalised score",
+        "Our normalised score minus the paper's return normalised with the paper's expert (and our "
+        "random policy): raw returns do not compare, because our experts are stronger.",
         _markdown(header, label(_grid(table, rows, algos, _difference))),
     ]
+    if len(refused):
+        parts += ["## Cells refused: their runs differ in settings",
+                  f"{MIXED}: the runs of this column and cell were made with different settings (config "
+                  "ids below), so they are not averaged; rerun them alike, or name each variant with "
+                  "`bench run --label`.", "\n".join(refused_lines(refused))]
     return "\n\n".join(parts) + "\n"
 
 
@@ -185,8 +260,8 @@ def table1_latex(table: pd.DataFrame) -> str:
             lines.append(r"\midrule")
         cells = [c.replace("±", r"$\pm$") for c in cells]
         cells = [r"\textbf{" + c[2:-2] + "}" if c.startswith("**") else c for c in cells]
-        env_cell = _tex_escape(_expert_label(env)) if env != previous else ""
-        lines.append(f"{env_cell} & {_tex_escape(noise)} & " + " & ".join(cells) + r" \\")
+        env_cell = _tex_escape(env) if env != previous else ""
+        lines.append(f"{env_cell} & {_tex_escape(noise_label(noise))} & " + " & ".join(cells) + r" \\")
         previous = env
     lines += [r"\bottomrule", r"\end{tabular}", r"\end{table}"]
     return "\n".join(lines) + "\n"

@@ -1,0 +1,84 @@
+"""`bench run --set KEY=VALUE` and `--label`: checked overrides that change the run id, are
+recorded, reach the method; per-env settings merged at every depth."""
+import json
+
+import pandas as pd
+import pytest
+
+from algorithms.base import deep_merge
+from algorithms.core.loop import make_ppo, make_vec_env
+from benchmark.errors import UserError
+from benchmark.overrides import check_overrides, parse_overrides
+from benchmark.spec import make_spec
+from benchmark.tasks import get_task
+from tests.conftest import assert_user_error, run_bench
+
+
+def test_deep_merge_keeps_sibling_keys():
+    base = {"lr": 1.0, "ppo": {"n_epochs": 10, "learning_rate_schedule": "linear"}, "hidden": [64]}
+    merged = deep_merge(base, {"ppo": {"n_epochs": 5}, "hidden": [32, 32]})
+    assert merged == {"lr": 1.0, "ppo": {"n_epochs": 5, "learning_rate_schedule": "linear"}, "hidden": [32, 32]}
+    assert base["ppo"]["n_epochs"] == 10  # the input is not modified
+
+
+def test_per_env_sections_merge_at_every_depth():
+    swimmer = make_spec("gwil-sac", "swimmer", "none", 0, "smoke").config["sac"]
+    hopper = make_spec("gwil-sac", "hopper", "none", 0, "smoke").config["sac"]
+    assert swimmer["gamma"] == 0.9999 and hopper["gamma"] == 0.99  # gwil.yaml's swimmer sets only gamma
+    assert {k: v for k, v in swimmer.items() if k != "gamma"} == {k: v for k, v in hopper.items() if k != "gamma"}
+
+
+def test_an_override_changes_the_id_and_the_config_and_types_are_kept():
+    plain = make_spec("gail", "hopper", "none", 0, "smoke")
+    short = make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.n_epochs=5"]))
+    assert short.config["ppo"]["n_epochs"] == 5 and short.overrides == {"ppo.n_epochs": 5}
+    assert short.run_id != plain.run_id and short.config_id != plain.config_id
+    assert short.config["ppo"]["learning_rate_schedule"] == "linear"  # a sibling key survives
+    labelled = make_spec("gail", "hopper", "none", 0, "smoke", label="short")
+    assert labelled.run_id != plain.run_id and labelled.config_id == plain.config_id  # a name, not a setting
+    floats = make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["learning_rate=1"]))
+    assert floats.config["learning_rate"] == 1.0 and isinstance(floats.config["learning_rate"], float)
+    # what a run of this spec trains with
+    recorder, venv = make_vec_env(get_task("hopper"), 1, 0)
+    assert make_ppo(venv, short.config["ppo"], 0).n_epochs == 5
+
+
+@pytest.mark.parametrize("item, fragment", [
+    ("ppo.n_epochs=2.5", "takes an integer"),
+    ("ppo.n_epochs=true", "takes an integer"),
+    ("learning_rate=fast", "takes a finite number"),
+    ("learning_rate=.nan", "takes a finite number"),
+    ("ppo.normalize_reward=1", "takes true or false"),
+    ("hidden=64", "takes a list"),
+])
+def test_a_value_of_the_wrong_type_is_refused(item, fragment):
+    with pytest.raises(UserError, match=fragment):
+        make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides([item]))
+
+
+def test_keys_must_exist_in_one_algorithm_of_the_sweep():
+    configs = {a: make_spec(a, "hopper", "none", 0, "smoke").config for a in ("gail", "bc")}
+    notes = check_overrides(configs, parse_overrides(["ppo.n_epochs=5"]))
+    assert notes == ["--set ppo.n_epochs applies to gail; bc has no such setting and run unchanged"]
+    with pytest.raises(UserError, match=r"no such setting of gail, bc; valid keys: .*ppo\.n_epochs"):
+        check_overrides(configs, parse_overrides(["ppo.n_epoch=5"]))
+
+
+def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
+    out = tmp_path / "store"
+    args = ["run", "--algo", "gail", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
+            "--workers", "1", "--out", str(out)]
+    for bad, fragment in [(["--set", "ppo.n_epoch=5"], "no such setting of gail; valid keys:"),
+                          (["--set", "ppo.n_epochs=five"], "takes an integer"),
+                          (["--set", "ppo.n_epochs"], "expected KEY=VALUE"),
+                          (["--label", "a b"], "--label 'a b'")]:
+        assert_user_error(run_bench(*args, *bad, data_root=tiny_root), fragment)
+    assert not out.exists()  # refused before anything was created
+    run_bench(*args, "--set", "ppo.n_epochs=5", "--label", "short", data_root=tiny_root, check=True)
+    runs = pd.read_csv(out / "runs.csv", keep_default_na=False)
+    assert list(runs.label) == ["short"] and runs.status.item() == "ok"
+    config = json.loads((out / "runs" / runs.run_id.item() / "config.json").read_text())["spec"]
+    assert config["config"]["ppo"]["n_epochs"] == 5 and config["overrides"] == {"ppo.n_epochs": 5}
+    use_root(tiny_root)  # the spec of the run: its dataset is the tiny root's
+    assert runs.config_id.item() == make_spec("gail", "hopper", "none", 0, "smoke",
+                                              overrides=parse_overrides(["ppo.n_epochs=5"])).config_id
