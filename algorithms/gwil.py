@@ -136,14 +136,16 @@ def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int
 
 
 class RewardStandardiser:
-    """sigmoid((g - mean) / std) with the mean and std of the last `size` raw rewards pushed."""
+    """sigmoid((g - mean) / std) with the mean and std of the last `size` raw rewards pushed, or,
+    given `reference` raw rewards (the demonstrations' own), with theirs, fixed."""
 
-    def __init__(self, size: int):
+    def __init__(self, size: int, reference: np.ndarray | None = None):
         self.size = size
         self.recent = np.empty(0)
+        self.reference = reference
 
     def __call__(self, raw: np.ndarray) -> np.ndarray:
-        reference = self.recent if len(self.recent) else raw
+        reference = self.reference if self.reference is not None else self.recent if len(self.recent) else raw
         return expit((raw - reference.mean()) / (reference.std() + 1e-8))
 
     def push(self, raw: np.ndarray) -> None:
@@ -155,14 +157,25 @@ class GwilRewardModel:
     parts from earlier rollouts) and the imitator's state scale; the standardiser and the scale
     move with `update`, the rollout's rewards use them as they stood before it."""
 
-    def __init__(self, expert_states: np.ndarray, expert_actions: np.ndarray, cfg: dict):
-        """expert_states s_0..s_{T-1} (noisy) and the actions a_0..a_{T-1} taken in them."""
+    def __init__(self, expert_states: np.ndarray, expert_actions: np.ndarray, cfg: dict,
+                 other_episodes: list[tuple[np.ndarray, np.ndarray]] = ()):
+        """expert_states s_0..s_{T-1} (noisy) and the actions a_0..a_{T-1} taken in them;
+        `other_episodes` (states, actions) of other demonstrations, for `reward_reference:
+        demonstrations`."""
         self.max_points, self.action_weight = cfg["max_points"], cfg["action_weight"]
         self.action_scale = total_std(expert_actions)
         points = state_action_points(expert_states, expert_actions, total_std(expert_states),
                                      self.action_scale, self.action_weight)
         self.expert_distances = normalised_distances(points[::stride_for(len(points), cfg["expert_points"])])
-        self.standardiser = RewardStandardiser(cfg["reward_buffer"])
+        reference = None
+        if cfg.get("reward_reference", "imitator") == "demonstrations":
+            if not other_episodes:
+                raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
+            reference = np.concatenate([gw_rewards(state_action_points(s, a, total_std(expert_states), self.action_scale,
+                                                                       self.action_weight),
+                                                   self.expert_distances, self.max_points)[0]
+                                        for s, a in other_episodes])
+        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference)
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
@@ -217,13 +230,24 @@ def expert_trajectory(ctx) -> tuple[np.ndarray, np.ndarray]:
     return episode.states[:-1], episode.actions
 
 
+def reference_episodes(ctx) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The next `reference_episodes` demonstrations after the imitated one (states, actions)."""
+    first, episodes = ctx.config["expert_episode"], ctx.demos.episodes
+    picked = [episodes[(first + k) % len(episodes)] for k in range(1, 1 + ctx.config.get("reference_episodes", 0))]
+    return [(e.states[:-1], e.actions) for e in picked if e is not episodes[first]]
+
+
+def reward_model(ctx) -> GwilRewardModel:
+    return GwilRewardModel(*expert_trajectory(ctx), ctx.config, reference_episodes(ctx))
+
+
 def train(ctx) -> None:
-    train_with_reward_model(ctx, GwilRewardModel(*expert_trajectory(ctx), ctx.config))
+    train_with_reward_model(ctx, reward_model(ctx))
 
 
 def train_sac(ctx) -> None:
     from algorithms.gwil_sac import train_gwil_sac
-    train_gwil_sac(ctx, GwilRewardModel(*expert_trajectory(ctx), ctx.config))
+    train_gwil_sac(ctx, reward_model(ctx))
 
 
 GWIL_VARIANTS = [

@@ -53,7 +53,15 @@ def cmd_list(args) -> int:
     return 0
 
 
+def check_seed(seed: int) -> None:
+    if seed < 0:
+        raise UserError(f"--seed must be >= 0, got {seed}")
+
+
 def cmd_expert(args) -> int:
+    check_seed(args.seed)
+    if args.steps is not None and args.steps < 1:
+        raise UserError(f"--steps must be a positive number, got {args.steps}")
     from datasets.expert import load_expert, train_expert
     from datasets.store import DEMO_EPISODES, collect, default_dataset_id, minari_root, write_minari
 
@@ -74,10 +82,22 @@ def cmd_data(args) -> int:
     from datasets.prepare import noisy_demonstrations
     from datasets.store import default_dataset_id, minari_root, write_minari
 
+    from benchmark.paths import check_outside_store, writable_folder
+    from datasets.store import dataset_fingerprint
+
+    check_seed(args.seed)
     if args.format == "npz" and args.out is None:
         raise UserError("--format npz needs --out FILE")
-    if args.out is not None and args.out.exists() and not args.force:
-        raise UserError(f"{args.out} already exists; pass --force to overwrite it")
+    if args.out is not None:
+        if len(args.out.name.encode()) > 200:
+            raise UserError(f"--out: the file name is {len(args.out.name.encode())} bytes long; keep it under 200")
+        check_outside_store(args.out)
+        if args.out.is_dir():
+            raise UserError(f"--out {args.out} is a folder; give a file name, e.g. {args.out / 'demos.npz'}")
+        if args.out.exists() and not args.force:
+            raise UserError(f"{args.out} already exists; pass --force to overwrite it")
+        if not args.out.parent.is_dir() or not writable_folder(args.out.parent):
+            raise UserError(f"--out {args.out}: {args.out.parent} is not a writable folder")
     demos = noisy_demonstrations(args.env, args.noise, args.seed, args.episodes, args.source)
     if args.format == "npz":
         demos.save_npz(args.out)
@@ -87,7 +107,9 @@ def cmd_data(args) -> int:
         print(minari_root() / default_dataset_id(args.env))
         return 0
     tag = re.sub(r"[^A-Za-z0-9-]+", "-", demos.meta["noise"].replace(".", "p"))  # Minari ids: [\w-]
-    dataset_id = f"bench/{args.env}/{tag}-seed{args.seed}-ep{len(demos.episodes)}-v0"
+    # the cache key names the source by its checksum: another --source never reuses this one's build
+    source = dataset_fingerprint(args.source or default_dataset_id(args.env))[:12]
+    dataset_id = f"bench/{args.env}/{tag}-seed{args.seed}-ep{len(demos.episodes)}-src{source}-v0"
     root = data_root() / "derived"
     folder = root / dataset_id
     if not folder.exists():

@@ -23,6 +23,8 @@ def add_commands(sub) -> None:
                    help="override a method or learner setting, e.g. ppo.n_epochs=5 (repeatable; checked "
                    "against the settings that exist; part of the run id)")
     r.add_argument("--label", help="name this variant in runs.csv, tables and figures (part of the run id)")
+    r.add_argument("--dataset", help="demonstrations to use instead of the shipped ones: a Minari dataset id or "
+                   "folder, its data/*.hdf5 file, or a D4RL-style .npz (one env; its checksum enters the run id)")
     r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     r.add_argument("--backend", default="local",
                    help="local (a process pool) | ray (Ray tasks) | slurm (a submitit job array); default local")
@@ -185,7 +187,15 @@ def cmd_run(args) -> int:
         grid = make_grid(args.algo, args.env, args.noise, 3 if args.seeds is None else args.seeds)
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
     from benchmark.overrides import check_label, parse_overrides
-    specs = grid_specs(grid, args.preset, args.steps, parse_overrides(args.overrides), check_label(args.label))
+    dataset = args.dataset or (suite.dataset if args.suite else None)
+    if dataset is not None and Path(dataset).expanduser().exists():
+        dataset = str(Path(dataset).expanduser().resolve())  # workers may run elsewhere
+    specs = grid_specs(grid, args.preset, args.steps, parse_overrides(args.overrides), check_label(args.label),
+                       dataset)
+    from benchmark.sweep import check_datasets, check_writable
+    if not args.dry_run:
+        check_writable(out.resolve())
+    check_datasets(specs)
     if args.dry_run:
         from benchmark.sweep import dry_run
         print(dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers)))

@@ -15,3 +15,26 @@ def data_root() -> Path:
 
 def results_root() -> Path:
     return PROJECT_ROOT / "results"
+
+
+def check_outside_store(path: Path) -> None:
+    """Refuse an output path inside the dataset store (the data root, or the shipped store)."""
+    from benchmark.errors import UserError
+
+    target = Path(path).expanduser().resolve()
+    for store in {data_root().resolve(), (PROJECT_ROOT / "datasets" / "store").resolve()}:
+        if target == store or store in target.parents:
+            raise UserError(f"{path} is inside the dataset store {store}; write outputs elsewhere "
+                            "(files there would break the datasets' checksums)")
+
+
+def writable_folder(folder: Path) -> bool:
+    """Whether a file can really be created in `folder` (permission bits say nothing to root, and
+    nothing of /proc or read-only mounts)."""
+    import tempfile
+
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False

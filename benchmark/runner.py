@@ -7,6 +7,7 @@ as done. The algorithm talks to the harness only through `RunContext`.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import random
@@ -35,6 +36,15 @@ EVAL_SEED = 1_000_000  # learning-curve episodes start from reset(seed=EVAL_SEED
 FINAL_EVAL_SEED = 2_000_000  # final-result episodes, disjoint from the curve's
 
 
+def expert_reference(task, demos, noise: str) -> dict[str, Any]:
+    """The expert return that normalised scores divide by: the registry's (our expert, 100 clean
+    episodes) unless the demonstrations are the user's own as recorded (`--noise recorded`), whose
+    expert we do not know: then their own mean episode return. result.json says which."""
+    if noise == "recorded":
+        return {"source": "dataset", "return": float(np.mean([ep.true_return for ep in demos.episodes]))}
+    return {"source": "registry", "return": task.expert_return}
+
+
 class RunContext:
     """What an algorithm may use: data, budget, settings, and hooks to evaluate and log."""
 
@@ -47,6 +57,7 @@ class RunContext:
         self.budget = spec.budget
         self.eval_points = set(spec.eval_points())
         self.demos = noisy_demonstrations(spec.env, spec.noise, spec.seed, spec.demo_episodes, spec.dataset)
+        self.expert_reference = expert_reference(self.task, self.demos, spec.noise)
         space = self.task.make_env().action_space
         self.task_action_bounds = (space.low, space.high)
         self.rows: list[dict[str, float]] = []
@@ -160,10 +171,13 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
         task = ctx.task
         best = max((r["return_mean"] for r in ctx.rows), default=ctx.final["return_mean"])
         env_steps = max((r["env_steps"] for r in ctx.rows), default=0)
+        expert = ctx.expert_reference["return"]
         result.update(status="ok", error="", return_mean=ctx.final["return_mean"],
                       return_std=ctx.final["return_std"], length_mean=ctx.final["length_mean"],
-                      best_return=best, normalized_return=task.normalize(ctx.final["return_mean"]),
-                      best_normalized_return=task.normalize(best), env_steps=int(env_steps),
+                      best_return=best, normalized_return=task.normalize(ctx.final["return_mean"], expert),
+                      best_normalized_return=task.normalize(best, expert), env_steps=int(env_steps),
+                      expert_reference=ctx.expert_reference["source"],
+                      expert_reference_return=ctx.expert_reference["return"],
                       forward_displacement=ctx.final["forward_displacement"],
                       forward_velocity=ctx.final["forward_velocity"],
                       stands_still=stands_still(task, ctx.final))
@@ -178,5 +192,19 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
     write_json(staging / "result.json", result)
-    publish_dir(staging, out_dir / "runs" / spec.run_id)
-    return result
+    return publish_run(staging, out_dir / "runs" / spec.run_id, result)
+
+
+def publish_run(staging: Path, final: Path, result: dict[str, Any]) -> dict[str, Any]:
+    """Publish a run folder in one rename and return its result. Two sweeps sharing a store may
+    finish one run id at once: the first rename wins, the second process drops its staging
+    folder and returns the published result."""
+    try:
+        publish_dir(staging, final)
+        return result
+    except OSError:
+        shutil.rmtree(staging, ignore_errors=True)
+        try:
+            return json.loads((final / "result.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            raise RuntimeError(f"could not publish {final} and no other process did") from None

@@ -7,6 +7,7 @@ row for a run that is not on disk.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pandas as pd
@@ -17,6 +18,15 @@ from benchmark.spec import config_id_of
 RUNS_CSV_COLUMNS = ["run_id", "algo", "label", "config_id", "env", "noise", "seed", "status", "return_mean", "return_std",
                     "normalized_return", "best_return", "best_normalized_return", "env_steps",
                     "forward_displacement", "forward_velocity", "stands_still", "budget", "budget_unit", "preset", "wall_s", "error"]
+
+
+def is_ok(result: dict) -> bool:
+    """A finished run that counts: status ok and a finite final return (a tampered or half-written
+    result.json with an inf or NaN return is never ok, so a resume reruns it)."""
+    try:
+        return result.get("status") == "ok" and math.isfinite(float(result.get("return_mean")))
+    except (TypeError, ValueError):
+        return False
 
 
 def finished_results(out_dir: Path) -> dict[str, dict]:

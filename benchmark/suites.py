@@ -18,6 +18,7 @@ class Suite:
     envs: tuple[str, ...]
     noises: tuple[str, ...]
     seeds: int
+    dataset: str | None = None  # demonstrations instead of the shipped ones (a one-env suite)
 
     def summary(self) -> str:
         algos = self.algos if isinstance(self.algos, str) else ",".join(self.algos)
@@ -32,7 +33,7 @@ def suites() -> dict[str, Suite]:
         raw = yaml.safe_load(path.read_text())
         algos = raw["algos"] if isinstance(raw["algos"], str) else tuple(raw["algos"])
         out[path.stem] = Suite(path.stem, raw["description"], algos, tuple(raw["envs"]),
-                               tuple(raw["noises"]), int(raw["seeds"]))
+                               tuple(raw["noises"]), int(raw["seeds"]), raw.get("dataset"))
     return out
 
 

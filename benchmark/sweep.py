@@ -11,12 +11,13 @@ from pathlib import Path
 
 from algorithms import ALGORITHMS, METHODS
 from benchmark.errors import UserError, unknown
+from benchmark.paths import check_outside_store, writable_folder
 from benchmark.executors import make_executor
 from benchmark.overrides import Overrides, check_overrides
 from benchmark.spec import RunSpec, make_spec
-from benchmark.store import finished_results, write_runs_csv
+from benchmark.store import finished_results, is_ok, write_runs_csv
 from benchmark.tasks import tasks
-from datasets.noise import PAPER_NOISES, parse_noise
+from datasets.noise import PAPER_NOISES, parse_noise, split_noises
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,10 @@ class Grid:
 
 def expand(value: str | tuple[str, ...], every: tuple[str, ...], kind: str, registry) -> tuple[str, ...]:
     """'a,b' or 'all' (or a list from a suite) -> names, each checked against its registry."""
-    names = value.split(",") if isinstance(value, str) else list(value)
+    if isinstance(value, str):
+        names = split_noises(value) if kind == "noise" else value.split(",")
+    else:
+        names = list(value)
     if names == ["all"]:
         return every
     for name in names:
@@ -40,23 +44,38 @@ def expand(value: str | tuple[str, ...], every: tuple[str, ...], kind: str, regi
     return tuple(dict.fromkeys(names))
 
 
+MAX_SEEDS = 1000  # a grid is built in memory before anything runs: 10^8 seeds would hang --dry-run
+
+
 def make_grid(algos, envs, noises, seeds: int) -> Grid:
-    if seeds < 1:
-        raise UserError(f"--seeds must be at least 1, got {seeds}")
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise UserError(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
     return Grid(expand(algos, METHODS, "algorithm", ALGORITHMS),
                 expand(envs, tuple(tasks()), "env", tasks()),
                 expand(noises, PAPER_NOISES, "noise", None), seeds)
 
 
 def grid_specs(grid: Grid, preset: str, steps: int | None, overrides: Overrides | None = None,
-               label: str = "") -> list[RunSpec]:
+               label: str = "", dataset: str | None = None) -> list[RunSpec]:
     """Every run of the grid; `overrides` (`--set`, checked against the grid's algorithms first)
-    and `label` (`--label`) make the sweep a named variant."""
+    and `label` (`--label`) make the sweep a named variant; `dataset` replaces the shipped
+    demonstrations (one env only: a dataset is recorded in one env)."""
     if overrides:
         for note in check_overrides({a: ALGORITHMS[a].config(grid.envs[0]) for a in grid.algos}, overrides):
             print(f"bench run: {note}", file=sys.stderr)
-    return [make_spec(a, e, n, s, preset, steps, overrides=overrides, label=label)
+    if dataset is not None and len(grid.envs) != 1:
+        raise UserError(f"--dataset holds demonstrations of one env; got --env {','.join(grid.envs)}")
+    return [make_spec(a, e, n, s, preset, steps, dataset=dataset, overrides=overrides, label=label)
             for a in grid.algos for e in grid.envs for n in grid.noises for s in range(grid.seeds)]
+
+
+def check_datasets(specs: list[RunSpec]) -> None:
+    """Load and validate every dataset of the sweep (checksum, shapes, finite values, the env)
+    before anything is created: a bad dataset is one line and exit 2, not N failed runs."""
+    from datasets.prepare import noisy_demonstrations
+
+    for env, dataset in dict.fromkeys((s.env, s.dataset) for s in specs):
+        noisy_demonstrations(env, "none", 0, None, dataset)
 
 
 def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
@@ -66,7 +85,7 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
 
     unique = list({s.run_id: s for s in specs}.values())
     done = finished_results(out_dir) if out_dir.exists() else {}
-    pending = [s for s in unique if done.get(s.run_id, {}).get("status") != "ok"]
+    pending = [s for s in unique if not is_ok(done.get(s.run_id, {}))]
     env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
     cost = {s.run_id: core_seconds(s.algo, s.budget, s.budget_unit) for s in pending}
@@ -86,11 +105,17 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
 
 
 def check_writable(out_dir: Path) -> None:
-    """Fail before anything is created if `out_dir` cannot be made or written."""
+    """Fail before anything is created if `out_dir` cannot be made or written, or lies inside the
+    dataset store (writing there would break a dataset's checksum and every later run on it)."""
+    too_long = [part for part in out_dir.parts if len(part.encode()) > 255]
+    if too_long:
+        raise UserError(f"output folder name {too_long[0][:40]}... is {len(too_long[0].encode())} bytes; the "
+                        "file system allows 255")
+    check_outside_store(out_dir)
     probe = out_dir
     while not probe.exists():
         probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+    if not probe.is_dir() or not writable_folder(probe):
         raise UserError(f"output folder {out_dir} is not writable ({probe} is not a writable folder)")
 
 
@@ -132,7 +157,7 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
     check_writable(out_dir)
     unique = list({s.run_id: s for s in specs}.values())
     done = finished_results(out_dir) if out_dir.exists() else {}
-    ok_ids = {rid for rid, r in done.items() if r.get("status") == "ok"}
+    ok_ids = {rid for rid, r in done.items() if is_ok(r)}
     pending = [s for s in unique if s.run_id not in ok_ids]
     retried = sum(1 for s in pending if s.run_id in done)
     executor = make_executor(backend, min(workers, max(len(pending), 1)), options)

@@ -29,11 +29,13 @@ class Task:
     def make_env(self, **kwargs) -> gym.Env:
         return gym.make(self.gym_id, max_episode_steps=self.max_episode_steps, **kwargs)
 
-    def normalize(self, ret: float) -> float:
-        """(R - R_random) / (R_expert - R_random); NaN when either reference is unknown."""
-        if self.expert_return is None or self.random_return is None:
+    def normalize(self, ret: float, expert_return: float | None = None) -> float:
+        """(R - R_random) / (R_expert - R_random), with our expert unless `expert_return` is given
+        (a user's recorded data); NaN when either reference is unknown."""
+        expert = self.expert_return if expert_return is None else expert_return
+        if expert is None or self.random_return is None:
             return float("nan")
-        return (ret - self.random_return) / (self.expert_return - self.random_return)
+        return (ret - self.random_return) / (expert - self.random_return)
 
 
 @lru_cache(maxsize=None)

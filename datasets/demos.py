@@ -82,24 +82,36 @@ class Demonstrations:
     def save_npz(self, path: Path) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.name}.tmp.npz")
-        np.savez_compressed(tmp, **self.transitions())
-        tmp.replace(path)
+        try:
+            np.savez_compressed(tmp, **self.transitions())
+            tmp.replace(path)
+        finally:
+            tmp.unlink(missing_ok=True)  # never left behind when the write or the rename fails
 
 
 def from_npz(path: Path) -> Demonstrations:
-    """Read a D4RL-style export back into episodes (no pickle: allow_pickle=False)."""
+    """Read a D4RL-style export back into episodes (no pickle: allow_pickle=False), checked first
+    (datasets/validate.py): a malformed file is one line naming the array, never a traceback."""
+    from datasets.validate import check_npz_arrays
+
     try:
-        with np.load(path, allow_pickle=False) as f:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise UserError(f"{path}: holds one array, not the arrays of an npz archive "
+                            f"({', '.join(NPZ_KEYS)})")
+        with loaded as f:
             missing = [k for k in NPZ_KEYS if k not in f.files]
             if missing:
                 raise UserError(f"{path}: not a demonstration file, missing arrays {', '.join(missing)}")
             arr = {k: f[k] for k in NPZ_KEYS}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise UserError(f"{path}: unreadable or truncated npz file ({type(e).__name__})") from None
+    check_npz_arrays(arr, str(path))
     episodes = []
-    for i in np.unique(arr["episode_ids"]):
+    for i in dict.fromkeys(arr["episode_ids"].tolist()):  # in file order
         rows = np.flatnonzero(arr["episode_ids"] == i)
-        states = np.concatenate([arr["observations"][rows], arr["next_observations"][rows[-1:]]])
-        episodes.append(Episode(states, arr["actions"][rows], arr["rewards"][rows],
+        states = np.concatenate([arr["observations"][rows], arr["next_observations"][rows[-1:]]]).astype(np.float64)
+        episodes.append(Episode(states, arr["actions"][rows].astype(np.float64),
+                                arr["rewards"][rows].astype(np.float64),
                                 bool(arr["terminals"][rows[-1]]), bool(arr["timeouts"][rows[-1]])))
     return Demonstrations(tuple(episodes), {"source": str(path)})

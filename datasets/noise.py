@@ -8,6 +8,7 @@ observations and next observations are transformed by the same operator and stil
 """
 from __future__ import annotations
 
+import math
 import zlib
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
@@ -175,6 +176,9 @@ def _combined(n, rng, p):
 
 NOISES: dict[str, NoiseType] = {t.name: t for t in [
     NoiseType("none", "clean demonstrations (A = I, B = 0)", lambda n, rng, p: Identity()),
+    NoiseType("recorded", "the demonstrations as recorded, already noisy (a user's own data): no operator "
+              "applied, and scores normalised by the dataset's own expert return", lambda n, rng, p: Identity(),
+              in_paper=False),
     NoiseType("shuffle", "A a random permutation matrix (not the identity), B = 0",
               lambda n, rng, p: Linear(random_permutation_matrix(n, rng), np.zeros(n))),
     NoiseType("doubly-stochastic", "A non-negative, rows and columns sum to 1, not a permutation; B = 0",
@@ -215,9 +219,23 @@ def parse_noise(text: str) -> tuple[str, dict[str, float]]:
             params[key] = float(value)
         except ValueError:
             raise UserError(f"noise parameter {key!r} must be a number, got {value!r}") from None
+        if not math.isfinite(params[key]):
+            raise UserError(f"noise parameter {key!r} must be a finite number, got {value!r}")
     if params.get("sigma", 0.0) < 0 or not 0.0 <= params.get("rate", 0.0) <= 1.0:
         raise UserError(f"noise {text!r}: sigma must be >= 0 and rate in [0, 1]")
     return name, params
+
+
+def split_noises(text: str) -> list[str]:
+    """'gaussian:sigma=0.5,mu=0,shuffle' -> ['gaussian:sigma=0.5,mu=0', 'shuffle']: a comma separates
+    noises and a noise's parameters alike, so a piece `key=value` belongs to the noise before it."""
+    out: list[str] = []
+    for piece in text.split(","):
+        if "=" in piece and ":" not in piece and out:
+            out[-1] += "," + piece
+        else:
+            out.append(piece)
+    return out
 
 
 def canonical_noise(text: str) -> str:

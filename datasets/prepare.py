@@ -6,18 +6,18 @@ from benchmark.tasks import get_task
 from datasets.demos import Demonstrations
 from datasets.noise import canonical_noise, draw_noise
 from datasets.store import default_dataset_id, load_demonstrations
+from datasets.validate import check_demonstrations
 
 
 def noisy_demonstrations(env: str, noise: str = "none", seed: int = 0, episodes: int | None = None,
                          source: str | None = None) -> Demonstrations:
     """The first `episodes` clean episodes of `source`, passed through the (env, noise, seed) operator."""
-    get_task(env)
+    task = get_task(env)
     noise = canonical_noise(noise)
     if episodes is not None and episodes < 1:
         raise UserError(f"--episodes must be a positive number, got {episodes}")
     clean = load_demonstrations(source or default_dataset_id(env))
-    if clean.meta.get("env") not in (None, env):
-        raise UserError(f"dataset {source!r} is for env {clean.meta['env']!r}, not {env!r}")
+    check_demonstrations(clean, task, f"dataset {source or default_dataset_id(env)!r}")
     if episodes is not None:
         clean = clean.take(episodes)
     operator = draw_noise(noise, env, clean.obs_dim, seed)

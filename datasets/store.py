@@ -147,8 +147,23 @@ def dataset_fingerprint(source: str) -> str:
             raise UserError(f"dataset file {source!r} does not exist")
         return hashlib.sha256(Path(source).read_bytes()).hexdigest()
     folder = _resolve(source)
-    prov = folder / "provenance.json"
-    return json.loads(prov.read_text())["sha256"] if prov.exists() else checksum(folder / "data")
+    provenance = read_provenance(folder, source)
+    return provenance["sha256"] if "sha256" in provenance else checksum(folder / "data")
+
+
+def read_provenance(folder: Path, source: str) -> dict:
+    """A dataset's provenance.json ({"source": source} when it has none); malformed: one line."""
+    path = folder / "provenance.json"
+    if not path.exists():
+        return {"source": source}
+    try:
+        provenance = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise UserError(f"{path}: unreadable provenance ({type(e).__name__}); expected the JSON object "
+                        "`bench data` writes (remove the file to use the dataset without it)") from None
+    if not isinstance(provenance, dict) or not isinstance(provenance.get("sha256", ""), str):
+        raise UserError(f"{path}: expected a JSON object with a string sha256")
+    return provenance
 
 
 def load_demonstrations(source: str) -> Demonstrations:
@@ -158,8 +173,7 @@ def load_demonstrations(source: str) -> Demonstrations:
             raise UserError(f"dataset file {source!r} does not exist")
         return from_npz(Path(source))
     folder = _resolve(source)
-    prov_file = folder / "provenance.json"
-    provenance = json.loads(prov_file.read_text()) if prov_file.exists() else {"source": source}
+    provenance = read_provenance(folder, source)
     if "sha256" in provenance and checksum(folder / "data") != provenance["sha256"]:
         raise UserError(f"dataset {source!r} at {folder} fails its checksum: the data was modified "
                         "or truncated; rebuild it with `bench data`")

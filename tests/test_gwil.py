@@ -183,3 +183,22 @@ def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_p
     third = model.rewards(rollouts[2])
     np.testing.assert_allclose(third[1::2][:100], whole(model, 500, 900)[300:], rtol=0, atol=1e-12)
     np.testing.assert_allclose(third[0::2], whole(model, 400, 580)[30:], rtol=0, atol=1e-12)
+
+
+def test_standardised_by_the_demonstrations_standing_earns_nothing(demos):
+    """`reward_reference: demonstrations`: the zero point is an expert step (the raw rewards of
+    other demonstrations against the imitated one), not the imitator's own average, so a standing
+    imitator is not paid for surviving however long it stands."""
+    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=4)
+    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:4]]
+    model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions,
+                            {**CFG, "reward_reference": "demonstrations"}, others)
+    expert = clean.episodes[1]
+    for seed in (0, 1):
+        episodes = [(expert.states[:-1], expert.actions), _standing(clean.episodes[0], seed)]
+        rewards = model.rewards(_episodes_batch(*episodes))
+        expert_sum, standing_sum = rewards[:1000].sum(), rewards[1000:].sum()
+        assert expert_sum > 300 and standing_sum < 0.1 * expert_sum, (expert_sum, standing_sum)
+        model.update(_episodes_batch(*episodes), 0.0)  # the imitator's steps move nothing
+    with pytest.raises(ValueError, match="needs demonstrations"):
+        GwilRewardModel(expert.states[:-1], expert.actions, {**CFG, "reward_reference": "demonstrations"})

@@ -39,7 +39,7 @@ def test_fixed_for_a_seed(name):
         np.testing.assert_array_equal(a, b)
 
 
-@pytest.mark.parametrize("name", sorted(set(NOISES) - {"none"}))
+@pytest.mark.parametrize("name", sorted(set(NOISES) - {"none", "recorded"}))
 def test_other_seed_other_operator(name):
     episodes = make_episodes()
     a = np.concatenate(draw_noise(name, "hopper", DIM, 0)(episodes))

@@ -10,6 +10,8 @@ default:
   max_points: 100  # an imitator episode is coupled on at most this many states (stride in time)
   expert_points: 50  # and the expert trajectory on this many
   action_weight: 1.0  # the action block's total std against the state block's (0: states only)
+  reward_reference: imitator  # standardise by: imitator (recent imitator steps) | demonstrations (below)
+  reference_episodes: 3  # demonstrations after the imitated one whose raw rewards standardise (demonstrations)
   reward_buffer: 20480  # raw rewards of this many recent imitator steps standardise a rollout's
   sac:
     hidden: [256, 256]

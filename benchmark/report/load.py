@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from benchmark.errors import UserError
@@ -38,14 +39,25 @@ class Results:
         return out
 
 
+REQUIRED_COLUMNS = ("run_id", "algo", "env", "noise", "seed", "status", "return_mean", "return_std",
+                    "normalized_return", "best_return", "best_normalized_return", "preset")
+
+
 def load_results(folders: list[Path]) -> Results:
     frames = []
     for folder in folders:
         csv = folder / "runs.csv"
         if not csv.is_file():
             raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
-        frame = pd.read_csv(csv, keep_default_na=False, na_values={"return_mean": [""], "return_std": [""],
-                                                                   "normalized_return": [""]})
+        try:
+            frame = pd.read_csv(csv, keep_default_na=False, na_values={"return_mean": [""], "return_std": [""],
+                                                                       "normalized_return": [""]})
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as e:
+            raise UserError(f"{csv}: unreadable runs.csv ({type(e).__name__}); rebuild it by rerunning the sweep "
+                            "(`bench run` with the same arguments rewrites it from the run folders)") from None
+        missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+        if missing:
+            raise UserError(f"{csv}: runs.csv lacks the columns {', '.join(missing)}; expected the file `bench run` writes")
         frame["folder"] = str(folder)
         frames.append(frame)
     runs = pd.concat(frames, ignore_index=True).drop_duplicates("run_id")
@@ -56,6 +68,7 @@ def load_results(folders: list[Path]) -> Results:
     runs[["label", "config_id"]] = identity  # from config.json: runs.csv files older than the columns lack them
     runs["method"] = runs.algo
     runs["algo"] = column_names(runs)
+    runs.loc[(runs.status == "ok") & ~np.isfinite(runs.return_mean), "status"] = "failed"  # never ok
     ok = runs[runs.status == "ok"]
     configs = ok.groupby(["algo", "env", "noise"]).config_id.transform("nunique")
     return Results(ok[configs == 1].reset_index(drop=True), runs[runs.status != "ok"].reset_index(drop=True),
