@@ -12,6 +12,7 @@ import torch
 from algorithms.base import Algorithm
 from algorithms.core.adversarial import Standardizer
 from algorithms.mlp import mlp
+from algorithms.policy_io import from_mlp
 
 
 def train(ctx) -> None:
@@ -40,7 +41,7 @@ def train(ctx) -> None:
         if update in ctx.eval_points:
             ctx.evaluate(policy, updates=update, bc_loss=float(np.mean(losses)))
             losses = []
-    ctx.finish(policy)
+    ctx.finish(policy, from_mlp(net, norm.mean, norm.std, low, high))
 
 
 BC = Algorithm("bc", "behaviour cloning: MLP regression of actions on noisy demo states (offline)",

@@ -15,6 +15,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from algorithms.core.loop import EvalSchedule, relabel_and_learn
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
+from algorithms.policy_io import from_sac
 
 SAC_KEYS = ("learning_rate", "buffer_size", "batch_size", "tau", "gamma", "ent_coef")
 
@@ -66,4 +67,4 @@ def train_gwil_sac(ctx, reward_model: RewardModel) -> None:
     callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(ctx.spec.eval_points(), on_eval))
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.schedule.evaluate_due(model.num_timesteps, callback.diagnostics, final=True)
-    ctx.finish(act)
+    ctx.finish(act, from_sac(model))

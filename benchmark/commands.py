@@ -58,6 +58,12 @@ def add_commands(sub) -> None:
                    help="with --whole-run: write the measured per-method costs to benchmark/configs/costs.yaml "
                    "(what `bench list` and --dry-run price runs from)")
 
+    ev = sub.add_parser("eval", help="reload a run's saved final policy and evaluate it (the run's protocol)")
+    ev.add_argument("run_dir", type=Path, help="a run folder: DIR/runs/<run_id>")
+    ev.add_argument("--episodes", type=int, help="episodes (default: the run's final evaluation count)")
+    ev.add_argument("--video", type=Path, help="also render one deterministic episode offscreen to FILE.gif "
+                    "(MuJoCo EGL rendering: needs libegl1 / libgl1-mesa-dri)")
+
     rp = sub.add_parser("report", help="tables, statistics and figures from results folders (never trains)")
     rp.add_argument("--in", dest="inputs", type=Path, nargs="+", action="extend",
                     help="results folders (default: every folder under results/ with a runs.csv)")
@@ -203,4 +209,27 @@ def cmd_run(args) -> int:
     return run_sweep(specs, out.resolve(), args.workers, args.backend, options)
 
 
-COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report}
+def cmd_eval(args) -> int:
+    import json
+
+    from benchmark.playback import evaluate_saved_policy, write_video
+
+    if args.episodes is not None and args.episodes < 1:
+        raise UserError(f"--episodes must be a positive number, got {args.episodes}")
+    if args.video is not None and args.video.suffix.lower() != ".gif":
+        raise UserError(f"--video {args.video}: write a .gif (Pillow); MP4 would need ffmpeg")
+    result, spec = evaluate_saved_policy(args.run_dir, args.episodes)
+    recorded = args.run_dir / "result.json"
+    print(f"{spec['algo']} {spec['env']} {spec['noise']} seed {spec['seed']}: return {result['return_mean']:.2f} "
+          f"+- {result['return_std']:.2f} over {result['episodes']} episodes, forward velocity "
+          f"{result['forward_velocity']:.3f} m/s")
+    if recorded.is_file() and args.episodes in (None, spec["final_eval_episodes"]):
+        final = json.loads(recorded.read_text()).get("return_mean")
+        same = final is not None and abs(final - result["return_mean"]) < 1e-9
+        print(f"the run's final result: {final:.2f} ({'reproduced' if same else 'DIFFERS'})")
+    if args.video is not None:
+        print(f"video: {write_video(args.run_dir, args.video)}")
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report, "eval": cmd_eval}

@@ -23,6 +23,7 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from algorithms import get_algorithm
+from algorithms.policy_io import PolicySnapshot
 from benchmark.atomic import publish_dir, write_json
 from benchmark.errors import NonFiniteError
 from benchmark.evaluation import evaluate
@@ -100,12 +101,20 @@ class RunContext:
         self._write_metrics()
         return row
 
-    def finish(self, act: Callable[[np.ndarray], np.ndarray]) -> None:
-        """The final result: the trained policy evaluated on more episodes, on unseen start states."""
+    def finish(self, act: Callable[[np.ndarray], np.ndarray], policy: PolicySnapshot | None = None) -> None:
+        """The final result: the trained policy evaluated on more episodes, on unseen start states.
+        `policy`, the same policy as a pickle-free snapshot, is saved beside the result for
+        `bench eval`, once it is checked to act exactly as `act` on the demonstrations' states."""
         self.final = evaluate(act, self.task, self.spec.final_eval_episodes,
                               FINAL_EVAL_SEED + 1000 * self.spec.seed, self.side_by_side_eval)
         if not math.isfinite(self.final["return_mean"]):
             raise NonFiniteError("non-finite final return")
+        if policy is not None:
+            probe = np.concatenate(self.demos.states())[:256]
+            if np.array_equal(policy.act(probe), act(probe)):
+                policy.save(self.folder)
+            else:
+                self.log("final policy not saved: its snapshot does not act exactly as the trained policy")
 
     def _write_metrics(self) -> None:
         keys = list(dict.fromkeys(k for row in self.rows for k in row))

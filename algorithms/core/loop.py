@@ -21,6 +21,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from algorithms.core.recorder import TransitionRecorder
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
+from algorithms.policy_io import from_ppo
 from benchmark.errors import NonFiniteError
 
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
@@ -174,4 +175,4 @@ def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO]
                                       EvalSchedule(ctx.spec.eval_points(), on_eval), scaler)
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.evaluate_due(final=True)
-    ctx.finish(act)
+    ctx.finish(act, from_ppo(model, norm))
