@@ -11,6 +11,7 @@ import json
 import math
 import os
 import random
+import re
 import shutil
 import time
 import traceback
@@ -27,6 +28,7 @@ from algorithms.policy_io import PolicySnapshot
 from benchmark.atomic import publish_dir, write_json
 from benchmark.errors import NonFiniteError
 from benchmark.evaluation import evaluate
+from benchmark.progress import Progress
 from benchmark.spec import RunSpec
 from benchmark.standing import stands_still
 from benchmark.tasks import get_task
@@ -65,6 +67,15 @@ class RunContext:
         self._log = open(folder / "log.txt", "a", buffering=1)
         self._tb = None
         self.final: dict[str, float] | None = None
+        self.progress = Progress(spec.title, spec.budget, spec.budget_unit)
+
+    @property
+    def tensorboard_dir(self) -> Path:
+        """Where this run's TensorBoard events go: a readable name inside the hashed run folder
+        (`tensorboard --logdir DIR/runs` lists runs as <run_id>/tb/<algo>/<env>/<noise>/seed<k>)."""
+        algo = self.spec.algo + (f"[{self.spec.label}]" if self.spec.label else "")
+        noise = re.sub(r"[^A-Za-z0-9.-]+", "_", self.spec.noise)
+        return self.folder / "tb" / algo / self.spec.env / noise / f"seed{self.spec.seed}"
 
     # --- reporting ---------------------------------------------------------------------------
     def log(self, message: str) -> None:
@@ -74,7 +85,7 @@ class RunContext:
     def tensorboard(self):
         if self._tb is None:
             from torch.utils.tensorboard import SummaryWriter
-            self._tb = SummaryWriter(str(self.folder / "tb"))
+            self._tb = SummaryWriter(str(self.tensorboard_dir))
         return self._tb
 
     def evaluate(self, act: Callable[[np.ndarray], np.ndarray], env_steps: int = 0, updates: int = 0,
@@ -95,7 +106,8 @@ class RunContext:
         x = env_steps if self.spec.budget_unit == "env_steps" else updates
         for key, value in row.items():
             if key not in ("env_steps", "updates"):
-                self.tensorboard.add_scalar(key, value, x)
+                self.tensorboard.add_scalar(f"eval/{key}", value, x)
+        self.progress.update(x, row["return_mean"])
         self.log(f"{self.spec.budget_unit} {x}: return {row['return_mean']:.1f} +- {row['return_std']:.1f} "
                  + " ".join(f"{k}={v:.4g}" for k, v in diagnostics.items()))
         self._write_metrics()

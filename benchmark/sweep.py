@@ -14,6 +14,7 @@ from benchmark.errors import UserError, unknown
 from benchmark.paths import check_outside_store, writable_folder
 from benchmark.executors import make_executor
 from benchmark.overrides import Overrides, check_overrides
+from benchmark.progress import format_duration, progress_mode
 from benchmark.spec import RunSpec, make_spec
 from benchmark.store import finished_results, is_ok, write_runs_csv
 from benchmark.tasks import tasks
@@ -143,11 +144,6 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _fmt_eta(seconds: float) -> str:
-    seconds = int(seconds)
-    return f"{seconds // 3600}h{seconds % 3600 // 60:02d}m" if seconds >= 3600 else f"{seconds // 60}m{seconds % 60:02d}s"
-
-
 def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local",
               options: dict | None = None) -> int:
     """Run what is missing on `backend` (with its `options`, e.g. {"address": "auto"} for ray);
@@ -161,6 +157,7 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
     pending = [s for s in unique if s.run_id not in ok_ids]
     retried = sum(1 for s in pending if s.run_id in done)
     executor = make_executor(backend, min(workers, max(len(pending), 1)), options)
+    os.environ.setdefault("BENCH_PROGRESS", progress_mode(executor.workers))  # inherited by the workers
     print(f"bench run: {len(unique)} runs, {len(unique) - len(pending)} already finished (skipped), "
           f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
           f"{executor.workers} workers ({backend}); store {out_dir}", file=sys.stderr)
@@ -179,12 +176,12 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
         outcome = (f"return {result['return_mean']:.1f} (norm {result['normalized_return']:.2f})"
                    if result["status"] == "ok" else f"FAILED: {result['error']}")
         print(f"[{finished}/{len(pending)} done, {running} running, {len(failures)} failed, "
-              f"ETA {_fmt_eta(eta)}] {result['algo']} {result['env']} {result['noise']} "
+              f"ETA {format_duration(eta)}] {result['algo']} {result['env']} {result['noise']} "
               f"seed{result['seed']}: {outcome} ({result['wall_s']:.0f}s)", file=sys.stderr)
     csv_path = write_runs_csv(out_dir)
     remove_stale_staging(out_dir)
     print(f"bench run: {len(pending) - len(failures)} ok, {len(failures)} failed in "
-          f"{_fmt_eta(time.time() - start)}; results in {csv_path}", file=sys.stderr)
+          f"{format_duration(time.time() - start)}; results in {csv_path}", file=sys.stderr)
     for r in failures:
         print(f"  failed: {r['algo']} {r['env']} {r['noise']} seed{r['seed']} ({r['run_id']}): "
               f"{r['error']}", file=sys.stderr)

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure as configure_logger
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -149,6 +150,8 @@ class RewardLearningCallback(BaseCallback):
             last_values = policy.predict_values(obs_as_tensor(self.model._last_obs, policy.device))
         buffer.compute_returns_and_advantage(last_values=last_values, dones=self.model._last_episode_starts)
         self.diagnostics = {**diagnostics, **self.recorder.pop_episode_stats()}
+        for key, value in self.diagnostics.items():  # dumped with SB3's own scalars after the rollout
+            self.logger.record(f"reward_model/{key}", value)
 
 
 def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
@@ -161,6 +164,7 @@ def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO]
     cfg = ctx.config["ppo"]
     recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.spec.seed)
     model = make_ppo(norm, cfg, ctx.spec.seed, ppo_class=ppo_class)
+    model.set_logger(configure_logger(str(ctx.tensorboard_dir), ["tensorboard"]))  # SB3's losses per rollout
     if warm_start is not None:
         warm_start(model, norm)
 
