@@ -36,6 +36,11 @@ def test_report_from_the_fixture(tmp_path):
            "tpil 0 of 12, gail 2 of 12, bc 2 of 12)" in md
     table = pd.read_csv(out / "table1.csv")
     assert set(table.seeds) == {2}
+    page = (out / "index.html").read_text()  # one self-contained page: nothing fetched, no scripts
+    assert "<script" not in page and 'src="http' not in page and "href=\"http" not in page
+    assert page.count('src="data:image/png;base64,') == len(list((out / "figures").glob("*.png")))
+    assert "<h2>Table 1: final return" in page and "<th>dida-no-das</th>" in page
+    assert "<h2>Runs (32)</h2>" in page and page.count(">config</a>") == 32 and page.count(">curve</a>") == 32
     stats_md = (out / "stats.md").read_text()
     assert "P(dida > X)" in stats_md and "| gail | 4 |" in stats_md
 

@@ -122,4 +122,8 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
               "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
     write_text(out / "README.md", "\n".join(readme) + "\n")
     written.append(out / "README.md")
+    from benchmark.report.html import index_html
+    machine = f"Machine: {platform.machine()}, {platform.system()}; {len(results.runs)} ok runs, {len(results.failed)} failed"
+    write_text(out / "index.html", index_html(out, results.runs, ", ".join(_shown(f) for f in folders), machine))
+    written.append(out / "index.html")
     return written, notes
