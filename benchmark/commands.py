@@ -64,6 +64,13 @@ def add_commands(sub) -> None:
     ev.add_argument("--video", type=Path, help="also render one deterministic episode offscreen to FILE.gif "
                     "(MuJoCo EGL rendering: needs libegl1 / libgl1-mesa-dri)")
 
+    rn = sub.add_parser("render", help="expert states beside the same states after a noise, rendered, and "
+                        "their t-SNE with the frames")
+    rn.add_argument("--env", required=True)
+    rn.add_argument("--noise", required=True, help="a noise setting, e.g. shuffle or gaussian:sigma=0.5")
+    rn.add_argument("--seed", type=int, default=0, help="draws the noise operator (as seed k of a sweep)")
+    rn.add_argument("--out", type=Path, help="figure folder (default results/render)")
+
     rp = sub.add_parser("report", help="tables, statistics and figures from results folders (never trains)")
     rp.add_argument("--in", dest="inputs", type=Path, nargs="+", action="extend",
                     help="results folders (default: every folder under results/ with a runs.csv)")
@@ -232,4 +239,20 @@ def cmd_eval(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report, "eval": cmd_eval}
+def cmd_render(args) -> int:
+    from benchmark.render import render_noise
+    from benchmark.sweep import check_writable
+    from benchmark.tasks import get_task
+    from datasets.noise import canonical_noise
+
+    task, noise = get_task(args.env), canonical_noise(args.noise)
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0, got {args.seed}")
+    out = (args.out or results_root() / "render").resolve()
+    check_writable(out)
+    for path in render_noise(task, noise, out, args.seed):
+        print(path)
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report, "eval": cmd_eval, "render": cmd_render}
