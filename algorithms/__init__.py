@@ -9,7 +9,7 @@ from algorithms.gwil import GWIL_VARIANTS
 from algorithms.ppo_true_reward import PPO_TRUE_REWARD
 from algorithms.sail import SAIL
 from algorithms.tpil import TPIL_VARIANTS
-from benchmark.errors import unknown
+from datasets.errors import unknown
 
 ALGORITHMS: dict[str, Algorithm] = {a.name: a for a in [BC, GAIL, *DIDA_VARIANTS, *TPIL_VARIANTS, SAIL, *GWIL_VARIANTS,
                                                       PPO_TRUE_REWARD]}

@@ -26,10 +26,10 @@ from sklearn.metrics import roc_auc_score
 
 from algorithms import ALGORITHMS
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
-from benchmark.tasks import get_task
 from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations
 from datasets.prepare import noisy_demonstrations
+from datasets.tasks import get_task
 
 QUICK_ROUNDS = 147  # rollouts of 2048 env steps in the `quick` preset: the lambda ramp's horizon
 

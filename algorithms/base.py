@@ -1,19 +1,18 @@
 """What an algorithm is to the harness: a name, its settings file, and a `train(ctx)` function.
 
-`train` receives a `benchmark.runner.RunContext` (the noisy demonstrations, the clean env's task,
-the budget and an `evaluate` hook) and returns nothing: everything it reports goes through the
-context, so the runner alone owns seeding, storage and evaluation.
+`train` receives a `RunContext` (algorithms/context.py: the noisy demonstrations, the clean env's
+task, the budget and an `evaluate` hook) and returns nothing: everything it reports goes through
+the context, so the runner alone owns seeding, storage and evaluation.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import Any, Callable
 
 import yaml
 
-if TYPE_CHECKING:
-    from benchmark.runner import RunContext
+from algorithms.context import RunContext
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -22,7 +21,7 @@ CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 class Algorithm:
     name: str
     description: str
-    train: Callable[["RunContext"], None]
+    train: Callable[[RunContext], None]
     offline: bool  # budget in gradient updates (True) or env steps (False)
     config_file: str  # YAML in algorithms/configs: `default:` plus per-env overrides
     overrides: tuple[tuple[str, Any], ...] = ()  # variant settings on top of the file

@@ -10,12 +10,13 @@ import numpy as np
 import torch
 
 from algorithms.base import Algorithm
+from algorithms.context import RunContext
 from algorithms.core.adversarial import Standardizer
 from algorithms.mlp import mlp
 from algorithms.policy_io import from_mlp
 
 
-def train(ctx) -> None:
+def train(ctx: RunContext) -> None:
     cfg = ctx.config
     rows = ctx.demos.transitions()
     obs = torch.as_tensor(rows["observations"], dtype=torch.float32)
@@ -29,7 +30,7 @@ def train(ctx) -> None:
         with torch.no_grad():
             return np.clip(net(norm(torch.as_tensor(state, dtype=torch.float32))).numpy(), low, high)
 
-    generator = torch.Generator().manual_seed(ctx.spec.seed)
+    generator = torch.Generator().manual_seed(ctx.seed)
     losses = []
     for update in range(1, ctx.budget + 1):
         idx = torch.randint(len(obs), (cfg["batch_size"],), generator=generator)

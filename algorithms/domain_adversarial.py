@@ -15,10 +15,25 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor,
-                                         discriminator_loss, reward_from_logits)
-from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
-                                    das_mix, domain_weight, noise_accuracy, reverse_gradient)
+from algorithms.context import RunContext
+from algorithms.core.adversarial import (
+    Discriminator,
+    Standardizer,
+    accuracy,
+    as_tensor,
+    discriminator_loss,
+    reward_from_logits,
+)
+from algorithms.core.domain import (
+    RunningStandardizer,
+    ScalarStandardizer,
+    adaptive_rate,
+    confusion_distribution,
+    das_mix,
+    domain_weight,
+    noise_accuracy,
+    reverse_gradient,
+)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
@@ -223,17 +238,17 @@ class DomainAdversarialRewardModel:
                             **{name: a.detach().numpy().astype(np.float32) for name, a in arrays.items()})
 
 
-def make_anchor(ctx, expert: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     kind = ctx.config["anchor"]
     if kind == "shuffle":
-        return shuffle_anchor(expert, ctx.spec.seed)
+        return shuffle_anchor(expert, ctx.seed)
     if kind == "random":
-        return random_anchor(ctx.spec.env, ctx.spec.noise, ctx.spec.seed, len(expert["observations"]))
+        return random_anchor(ctx.task.name, ctx.noise, ctx.seed, len(expert["observations"]))
     raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle")
 
 
-def train(ctx) -> None:
+def train(ctx: RunContext) -> None:
     expert = ctx.demos.transitions()
     model = DomainAdversarialRewardModel(expert, make_anchor(ctx, expert), ctx.config,
-                                         ctx.task.embedding_dim, ctx.spec.seed, ctx.folder / "snapshots")
+                                         ctx.task.embedding_dim, ctx.seed, ctx.folder / "snapshots")
     train_with_reward_model(ctx, model)

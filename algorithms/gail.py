@@ -8,9 +8,17 @@ import numpy as np
 import torch
 
 from algorithms.base import Algorithm
-from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor,
-                                         discriminator_loss, interpolate_gradient_penalty,
-                                         reward_from_logits, sample_rows)
+from algorithms.context import RunContext
+from algorithms.core.adversarial import (
+    Discriminator,
+    Standardizer,
+    accuracy,
+    as_tensor,
+    discriminator_loss,
+    interpolate_gradient_penalty,
+    reward_from_logits,
+    sample_rows,
+)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 
@@ -55,9 +63,9 @@ class GailRewardModel:
         return stats
 
 
-def train(ctx) -> None:
+def train(ctx: RunContext) -> None:
     expert = ctx.demos.transitions()
-    train_with_reward_model(ctx, GailRewardModel(expert, ctx.config, ctx.spec.seed))
+    train_with_reward_model(ctx, GailRewardModel(expert, ctx.config, ctx.seed))
 
 
 GAIL = Algorithm("gail", "GAIL: discriminator on (s, a), noisy expert vs imitator, PPO learner",

@@ -83,6 +83,7 @@ from scipy.special import expit
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 from algorithms.base import Algorithm
+from algorithms.context import RunContext
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 
@@ -224,28 +225,28 @@ class GwilRewardModel:
                 "gw_raw_reward_std": float(self.standardiser.recent.std())}
 
 
-def expert_trajectory(ctx) -> tuple[np.ndarray, np.ndarray]:
+def expert_trajectory(ctx: RunContext) -> tuple[np.ndarray, np.ndarray]:
     """The (noisy) states s_0..s_{T-1} of the one expert episode GWIL imitates, and its actions."""
     episode = ctx.demos.episodes[ctx.config["expert_episode"]]
     return episode.states[:-1], episode.actions
 
 
-def reference_episodes(ctx) -> list[tuple[np.ndarray, np.ndarray]]:
+def reference_episodes(ctx: RunContext) -> list[tuple[np.ndarray, np.ndarray]]:
     """The next `reference_episodes` demonstrations after the imitated one (states, actions)."""
     first, episodes = ctx.config["expert_episode"], ctx.demos.episodes
     picked = [episodes[(first + k) % len(episodes)] for k in range(1, 1 + ctx.config.get("reference_episodes", 0))]
     return [(e.states[:-1], e.actions) for e in picked if e is not episodes[first]]
 
 
-def reward_model(ctx) -> GwilRewardModel:
+def reward_model(ctx: RunContext) -> GwilRewardModel:
     return GwilRewardModel(*expert_trajectory(ctx), ctx.config, reference_episodes(ctx))
 
 
-def train(ctx) -> None:
+def train(ctx: RunContext) -> None:
     train_with_reward_model(ctx, reward_model(ctx))
 
 
-def train_sac(ctx) -> None:
+def train_sac(ctx: RunContext) -> None:
     from algorithms.gwil_sac import train_gwil_sac
     train_gwil_sac(ctx, reward_model(ctx))
 

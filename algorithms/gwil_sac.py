@@ -12,6 +12,7 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from algorithms.context import RunContext
 from algorithms.core.loop import EvalSchedule, relabel_and_learn
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
@@ -48,12 +49,12 @@ class EpisodeRelabelCallback(BaseCallback):
                             "episode_length": float(n)}
 
 
-def train_gwil_sac(ctx, reward_model: RewardModel) -> None:
+def train_gwil_sac(ctx: RunContext, reward_model: RewardModel) -> None:
     cfg = ctx.config["sac"]
     env = DummyVecEnv([ctx.task.make_env])
-    env.seed(ctx.spec.seed)
+    env.seed(ctx.seed)
     policy_kwargs = {"net_arch": list(cfg["hidden"]), "activation_fn": ACTIVATIONS[cfg["activation"]]}
-    model = SAC("MlpPolicy", env, seed=ctx.spec.seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+    model = SAC("MlpPolicy", env, seed=ctx.seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
                 train_freq=(1, "episode"), gradient_steps=-1,
                 learning_starts=min(cfg["learning_starts"], ctx.budget // 4),
                 **{**{k: cfg[k] for k in SAC_KEYS}, "buffer_size": min(cfg["buffer_size"], ctx.budget)})
@@ -64,7 +65,7 @@ def train_gwil_sac(ctx, reward_model: RewardModel) -> None:
     def on_eval(env_steps: int, diagnostics: dict) -> None:
         ctx.evaluate(act, env_steps=env_steps, **diagnostics)
 
-    callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(ctx.spec.eval_points(), on_eval))
+    callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(sorted(ctx.eval_points), on_eval))
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.schedule.evaluate_due(model.num_timesteps, callback.diagnostics, final=True)
     ctx.finish(act, from_sac(model))

@@ -6,11 +6,12 @@ It ignores the demonstrations (and so the noise).
 from __future__ import annotations
 
 from algorithms.base import Algorithm
+from algorithms.context import RunContext
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import TrueReward
 
 
-def train(ctx) -> None:
+def train(ctx: RunContext) -> None:
     train_with_reward_model(ctx, TrueReward())
 
 

@@ -37,8 +37,14 @@ from stable_baselines3.common.vec_env import VecNormalize
 from torch import nn
 
 from algorithms.base import Algorithm
-from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor,
-                                         interpolate_gradient_penalty, sample_rows)
+from algorithms.context import RunContext
+from algorithms.core.adversarial import (
+    Discriminator,
+    Standardizer,
+    as_tensor,
+    interpolate_gradient_penalty,
+    sample_rows,
+)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
@@ -235,10 +241,10 @@ def random_transitions(task, steps: int, seed: int) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=np.float32) for k, v in rows.items()}
 
 
-def train(ctx) -> None:
-    model = SailRewardModel(ctx.demos.transitions(), ctx.task_action_bounds, ctx.config, ctx.spec.seed)
+def train(ctx: RunContext) -> None:
+    model = SailRewardModel(ctx.demos.transitions(), ctx.task_action_bounds, ctx.config, ctx.seed)
     train_with_reward_model(ctx, model, ppo_class=RegularisedPPO,
-                            warm_start=lambda ppo, norm: model.attach(ppo, norm, ctx.task, ctx.spec.seed))
+                            warm_start=lambda ppo, norm: model.attach(ppo, norm, ctx.task, ctx.seed))
 
 
 SAIL = Algorithm("sail", "SAIL: beta-VAE next state + inverse dynamics prior, Wasserstein state critic, "

@@ -7,7 +7,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from benchmark.errors import UserError
+from datasets.errors import UserError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,9 +21,9 @@ def cmd_list(args) -> int:
     from algorithms import ALGORITHMS
     from benchmark.presets import PRESETS
     from benchmark.suites import suites
-    from benchmark.tasks import tasks
     from datasets.anchor import ANCHORS
     from datasets.noise import NOISES
+    from datasets.tasks import tasks
 
     def section(title, rows):
         print(f"{title}:")
@@ -62,8 +62,13 @@ def cmd_expert(args) -> int:
     check_seed(args.seed)
     if args.steps is not None and args.steps < 1:
         raise UserError(f"--steps must be a positive number, got {args.steps}")
-    from datasets.expert import load_expert, train_expert
-    from datasets.store import DEMO_EPISODES, collect, default_dataset_id, minari_root, write_minari
+    from benchmark.expert import collect, load_expert, train_expert
+    from datasets.store import (
+        DEMO_EPISODES,
+        default_dataset_id,
+        minari_root,
+        write_minari,
+    )
 
     folder = train_expert(args.env, steps=args.steps, seed=args.seed, force=args.force,
                           progress=not args.quiet)
@@ -78,12 +83,15 @@ def cmd_expert(args) -> int:
 
 
 def cmd_data(args) -> int:
-    from benchmark.paths import data_root
-    from datasets.prepare import noisy_demonstrations
-    from datasets.store import default_dataset_id, minari_root, write_minari
-
     from benchmark.paths import check_outside_store, writable_folder
-    from datasets.store import dataset_fingerprint
+    from datasets.paths import data_root
+    from datasets.prepare import noisy_demonstrations
+    from datasets.store import (
+        dataset_fingerprint,
+        default_dataset_id,
+        minari_root,
+        write_minari,
+    )
 
     check_seed(args.seed)
     if args.format == "npz" and args.out is None:
@@ -119,15 +127,15 @@ def cmd_data(args) -> int:
 
 
 def cmd_references(args) -> int:
+    from benchmark.expert import expert_dir, load_expert
     from benchmark.standing import motion_references
-    from benchmark.tasks import get_task
-    from datasets.expert import expert_dir, load_expert
+    from datasets.tasks import get_task
 
     task = get_task(args.env)
     if task.standing_pose is None:
-        raise UserError(f"env {task.name!r} has no standing_pose in benchmark/configs/tasks.yaml; add one first")
+        raise UserError(f"env {task.name!r} has no standing_pose in datasets/configs/tasks.yaml; add one first")
     expert = load_expert(task.name).act if (expert_dir(task.name) / "policy.pt").exists() else None
-    print(f"# {task.name}: measured by `bench references` (paste into benchmark/configs/tasks.yaml)")
+    print(f"# {task.name}: measured by `bench references` (paste into datasets/configs/tasks.yaml)")
     for key, value in motion_references(task, expert).items():
         print(f"  {key}: {'null' if value is None else value}")
     return 0

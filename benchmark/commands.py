@@ -5,8 +5,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from benchmark.errors import UserError
 from benchmark.paths import results_root
+from datasets.errors import UserError
 
 
 def add_commands(sub) -> None:
@@ -108,7 +108,7 @@ def cmd_perf(args) -> int:
     from algorithms import ALGORITHMS
     from benchmark.perf import machine, measure
     from benchmark.sweep import expand
-    from benchmark.tasks import get_task
+    from datasets.tasks import get_task
 
     get_task(args.env)
     algos = list(expand(args.algo, tuple(ALGORITHMS), "algorithm", ALGORITHMS))
@@ -150,9 +150,9 @@ def _whole_run_report(args, algos: list[str]) -> int:
     if args.save_costs:
         import yaml
 
-        from benchmark.atomic import write_text
         from benchmark.paths import CONFIG_DIR
         from benchmark.perf import costs_yaml
+        from datasets.atomic import write_text
         path = CONFIG_DIR / "costs.yaml"
         previous = yaml.safe_load(path.read_text()) if path.exists() else None
         write_text(path, costs_yaml(rows, args.env, args.steps, preset.name, previous))
@@ -242,8 +242,8 @@ def cmd_eval(args) -> int:
 def cmd_render(args) -> int:
     from benchmark.render import render_noise
     from benchmark.sweep import check_writable
-    from benchmark.tasks import get_task
     from datasets.noise import canonical_noise
+    from datasets.tasks import get_task
 
     task, noise = get_task(args.env), canonical_noise(args.noise)
     if args.seed < 0:

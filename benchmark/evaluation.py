@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from benchmark.tasks import Task
+from datasets.tasks import Task
 
 Act = Callable[[np.ndarray], np.ndarray]  # observations (n, obs_dim) -> actions (n, act_dim)
 

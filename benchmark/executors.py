@@ -15,10 +15,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, Callable, Iterator, Protocol
 
-from benchmark.atomic import publish_dir, write_json
-from benchmark.errors import UserError, unknown
-from benchmark.runner import base_result, run_config, run_one, staging_folder
+from benchmark.runner import run_one
 from benchmark.spec import RunSpec
+from datasets.errors import UserError, unknown
 
 
 class Executor(Protocol):
@@ -57,32 +56,6 @@ class LocalExecutor:
             futures = [pool.submit(run_one, spec, out_dir) for spec in specs]
             for future in as_completed(futures):
                 yield future.result()
-
-
-# --- helpers for executors whose driver writes the store ------------------------------------------
-
-def publish_files(spec: RunSpec, out_dir: Path, files: dict[str, bytes]) -> None:
-    """Write a run folder that came back from a worker ({relative path: bytes}) and publish it as
-    `runs/<id>/` in one rename, exactly as `run_one` publishes its own."""
-    staging = staging_folder(spec, out_dir)
-    for relative, data in files.items():
-        path = staging / relative
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(data)
-    publish_dir(staging, out_dir / "runs" / spec.run_id)
-
-
-def record_failure(spec: RunSpec, out_dir: Path, error: str, wall_s: float) -> dict[str, Any]:
-    """Publish a failed run for a worker that died (so it never returned a result): config.json and
-    result.json with the keys `run_one` writes for a failed run; a rerun retries it."""
-    staging = staging_folder(spec, out_dir)
-    write_json(staging / "config.json", run_config(spec))
-    result = {**base_result(spec), "status": "failed",
-              "error": error.splitlines()[0] if error else "failed", "wall_s": round(wall_s, 2)}
-    write_json(staging / "result.json", result)
-    (staging / "log.txt").write_text(f"{time.strftime('%H:%M:%S')} worker lost: {error}\n")
-    publish_dir(staging, out_dir / "runs" / spec.run_id)
-    return result
 
 
 # --- the registry --------------------------------------------------------------------------------

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from benchmark.errors import UserError
+from datasets.errors import UserError
 
 LABEL_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,39}")
 

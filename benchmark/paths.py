@@ -1,16 +1,12 @@
 """Where the project keeps its data. Nothing is ever written to the current directory."""
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+from datasets.errors import UserError
+from datasets.paths import PROJECT_ROOT, data_root
+
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-
-
-def data_root() -> Path:
-    """Root of experts and demonstration datasets; `BENCH_DATA_ROOT` overrides the shipped one."""
-    return Path(os.environ.get("BENCH_DATA_ROOT", PROJECT_ROOT / "datasets" / "store"))
 
 
 def results_root() -> Path:
@@ -19,8 +15,6 @@ def results_root() -> Path:
 
 def check_outside_store(path: Path) -> None:
     """Refuse an output path inside the dataset store (the data root, or the shipped store)."""
-    from benchmark.errors import UserError
-
     target = Path(path).expanduser().resolve()
     for store in {data_root().resolve(), (PROJECT_ROOT / "datasets" / "store").resolve()}:
         if target == store or store in target.parents:

@@ -28,8 +28,8 @@ from algorithms.base import env_settings
 from benchmark.presets import get_preset
 from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
-from benchmark.tasks import get_task
 from datasets.anchor import random_episodes
+from datasets.tasks import get_task
 
 
 class _TimingContext(RunContext):
@@ -38,7 +38,7 @@ class _TimingContext(RunContext):
     def evaluate(self, act, env_steps: int = 0, updates: int = 0, **diagnostics):
         return {}
 
-    def finish(self, act) -> None:
+    def finish(self, act, policy=None) -> None:
         self.final = {}
 
 

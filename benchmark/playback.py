@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 
 from algorithms.policy_io import PolicySnapshot
-from benchmark.errors import UserError
 from benchmark.evaluation import evaluate
 from benchmark.runner import FINAL_EVAL_SEED
-from benchmark.tasks import get_task
+from datasets.errors import UserError
+from datasets.tasks import get_task
 
 
 def load_run(run_dir: Path) -> tuple[dict[str, Any], PolicySnapshot]:

@@ -6,9 +6,8 @@ from functools import lru_cache
 
 import yaml
 
-from benchmark.errors import unknown
 from benchmark.paths import CONFIG_DIR
-
+from datasets.errors import unknown
 
 
 @dataclass(frozen=True)

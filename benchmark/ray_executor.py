@@ -19,10 +19,10 @@ from typing import Any, Iterator
 
 import ray
 
-from benchmark.errors import UserError
-from benchmark.executors import publish_files, record_failure
 from benchmark.runner import run_one
 from benchmark.spec import RunSpec
+from benchmark.store import publish_files, record_failure, run_dir
+from datasets.errors import UserError
 
 MAX_RETRIES = 2  # extra attempts after a worker process dies (exceptions are results: not retried)
 
@@ -31,7 +31,7 @@ def _run_remote(spec: RunSpec) -> tuple[dict[str, Any], dict[str, bytes]]:
     """On a worker: run into a private store; return the result and {relative path: bytes}."""
     with tempfile.TemporaryDirectory(prefix="bench-ray-") as tmp:
         result = run_one(spec, Path(tmp))
-        folder = Path(tmp) / "runs" / spec.run_id
+        folder = run_dir(tmp, spec.run_id)
         files = {p.relative_to(folder).as_posix(): p.read_bytes()
                  for p in sorted(folder.rglob("*")) if p.is_file()}
     return result, files

@@ -15,8 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmark.tasks import Task
-
+from datasets.tasks import Task
 
 SOFT_LIMIT_MARGIN = 0.1  # of a joint's range; the shipped Hopper expert goes up to 0.02 rad past its limits
 

@@ -7,15 +7,11 @@ as done. The algorithm talks to the harness only through `RunContext`.
 from __future__ import annotations
 
 import csv
-import json
 import math
-import os
 import random
 import re
-import shutil
 import time
 import traceback
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable
 
@@ -25,15 +21,21 @@ from threadpoolctl import threadpool_limits
 
 from algorithms import get_algorithm
 from algorithms.policy_io import PolicySnapshot
-from benchmark.atomic import publish_dir, write_json
-from benchmark.errors import NonFiniteError
 from benchmark.evaluation import evaluate
 from benchmark.progress import Progress
 from benchmark.spec import RunSpec
 from benchmark.standing import stands_still
-from benchmark.tasks import get_task
-from benchmark.versions import git_commit, package_versions
+from benchmark.store import (
+    base_result,
+    publish_run,
+    run_config,
+    run_dir,
+    staging_folder,
+)
+from datasets.atomic import write_json
+from datasets.errors import NonFiniteError
 from datasets.prepare import noisy_demonstrations
+from datasets.tasks import get_task
 
 EVAL_SEED = 1_000_000  # learning-curve episodes start from reset(seed=EVAL_SEED + 1000*seed + k)
 FINAL_EVAL_SEED = 2_000_000  # final-result episodes, disjoint from the curve's
@@ -49,10 +51,12 @@ def expert_reference(task, demos, noise: str) -> dict[str, Any]:
 
 
 class RunContext:
-    """What an algorithm may use: data, budget, settings, and hooks to evaluate and log."""
+    """The harness's implementation of what a method may ask of a run (algorithms/context.py):
+    data, budget, settings, and hooks to evaluate, finish and log."""
 
     def __init__(self, spec: RunSpec, folder: Path, side_by_side_eval: bool = True):
         self.spec = spec
+        self.seed, self.noise = spec.seed, spec.noise
         self.side_by_side_eval = side_by_side_eval
         self.folder = folder
         self.task = get_task(spec.env)
@@ -151,29 +155,6 @@ def seed_everything(seed: int) -> None:
     threadpool_limits(1)
 
 
-def staging_folder(spec: RunSpec, out_dir: Path) -> Path:
-    """A fresh `.staging/<run_id>.<pid>`: private to this process, named so that
-    `remove_stale_staging` keeps it while the process lives; published by one rename."""
-    staging = out_dir / ".staging" / f"{spec.run_id}.{os.getpid()}"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir(parents=True)
-    return staging
-
-
-def run_config(spec: RunSpec) -> dict[str, Any]:
-    """config.json: the resolved spec and what produced the run."""
-    return {"run_id": spec.run_id, "spec": asdict(spec), "git_commit": git_commit(),
-            "versions": package_versions()}
-
-
-def base_result(spec: RunSpec) -> dict[str, Any]:
-    """The keys of result.json that every run has, whatever its outcome."""
-    return {"run_id": spec.run_id, "algo": spec.algo, "label": spec.label, "config_id": spec.config_id,
-            "env": spec.env, "noise": spec.noise,
-            "seed": spec.seed, "preset": spec.preset, "budget": spec.budget,
-            "budget_unit": spec.budget_unit}
-
-
 def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dict[str, Any]:
     """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row.
     (`side_by_side_eval=False`: the previous evaluation's cost, for `bench perf --baseline` only.)"""
@@ -213,19 +194,5 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
     write_json(staging / "result.json", result)
-    return publish_run(staging, out_dir / "runs" / spec.run_id, result)
+    return publish_run(staging, run_dir(out_dir, spec.run_id), result)
 
-
-def publish_run(staging: Path, final: Path, result: dict[str, Any]) -> dict[str, Any]:
-    """Publish a run folder in one rename and return its result. Two sweeps sharing a store may
-    finish one run id at once: the first rename wins, the second process drops its staging
-    folder and returns the published result."""
-    try:
-        publish_dir(staging, final)
-        return result
-    except OSError:
-        shutil.rmtree(staging, ignore_errors=True)
-        try:
-            return json.loads((final / "result.json").read_text())
-        except (OSError, json.JSONDecodeError):
-            raise RuntimeError(f"could not publish {final} and no other process did") from None

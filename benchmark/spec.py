@@ -12,12 +12,13 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from algorithms import get_algorithm
-from benchmark.errors import UserError
+from algorithms.core.loop import check_learner_settings
 from benchmark.overrides import Overrides, apply_overrides, flatten
 from benchmark.presets import get_preset
-from benchmark.tasks import get_task
+from datasets.errors import UserError
 from datasets.noise import canonical_noise
 from datasets.store import DEMO_EPISODES, dataset_fingerprint, default_dataset_id
+from datasets.tasks import get_task
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,11 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
     dataset = dataset or default_dataset_id(task.name)
     base = algorithm.config(task.name)
     config = apply_overrides(base, overrides or {}, algorithm.name)
+    if "ppo" in config:
+        try:
+            check_learner_settings(config["ppo"])
+        except ValueError as e:
+            raise UserError(f"{algorithm.name} on {task.name}: {e}") from None
     before = flatten(base)
     applied = {k: v for k, v in flatten(config).items() if k not in before or before[k] != v}
     total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)

@@ -3,7 +3,7 @@
 On Hopper (1 per step alive, 1,000 steps) a policy that stays upright and still scores ~1,000,
 about 0.29 of our expert: a learned reward that is positive but carries no information teaches
 exactly that. Each env's reference is measured, not assumed: a hold-the-start-pose PD controller
-(`standing_pose` in `configs/tasks.yaml`) is the standing policy, and its return and forward
+(`standing_pose` in `datasets/configs/tasks.yaml`) is the standing policy, and its return and forward
 velocity are stored beside the random policy's (`bench references --env NAME` remeasures them).
 
 A run *stands still* when its final policy lives (mean episode length >= 90% of the horizon) but
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from benchmark.evaluation import Act, evaluate
-from benchmark.tasks import Task
+from datasets.tasks import Task
 
 STANDING_FRACTION = 0.1  # of the standing -> expert velocity gap
 LIVING_FRACTION = 0.9  # of the horizon

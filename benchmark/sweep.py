@@ -1,24 +1,27 @@
 """A sweep: expand a grid into specs, skip what is finished, run the rest, keep runs.csv current."""
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from algorithms import ALGORITHMS, METHODS
-from benchmark.errors import UserError, unknown
-from benchmark.paths import check_outside_store, writable_folder
 from benchmark.executors import make_executor
 from benchmark.overrides import Overrides, check_overrides
+from benchmark.paths import check_outside_store, writable_folder
 from benchmark.progress import format_duration, progress_mode
 from benchmark.spec import RunSpec, make_spec
-from benchmark.store import finished_results, is_ok, write_runs_csv
-from benchmark.tasks import tasks
+from benchmark.store import (
+    finished_results,
+    is_ok,
+    remove_stale_staging,
+    write_runs_csv,
+)
+from datasets.errors import UserError, unknown
 from datasets.noise import PAPER_NOISES, parse_noise, split_noises
+from datasets.tasks import tasks
 
 
 @dataclass(frozen=True)
@@ -118,30 +121,6 @@ def check_writable(out_dir: Path) -> None:
         probe = probe.parent
     if not probe.is_dir() or not writable_folder(probe):
         raise UserError(f"output folder {out_dir} is not writable ({probe} is not a writable folder)")
-
-
-def remove_stale_staging(out_dir: Path) -> None:
-    """Delete the staging folders of killed runs (`<run_id>.<pid>` whose process is gone), and the
-    staging root once empty; a sweep running beside this one into the same store keeps its own."""
-    staging = out_dir / ".staging"
-    if not staging.is_dir():
-        return
-    for folder in staging.iterdir():
-        pid = folder.name.rpartition(".")[2]
-        if not (pid.isdigit() and _alive(int(pid))):
-            shutil.rmtree(folder, ignore_errors=True)
-    with contextlib.suppress(OSError):
-        staging.rmdir()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local",

@@ -11,9 +11,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from benchmark.tasks import get_task
 from datasets.demos import Demonstrations, Episode
 from datasets.noise import draw_noise
+from datasets.tasks import get_task
 
 ANCHORS = {
     "shuffle": "noisy expert transitions with s and s' permuted independently (DIDA)",

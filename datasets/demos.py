@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmark.errors import UserError
+from datasets.errors import UserError
 
 NPZ_KEYS = ("observations", "actions", "next_observations", "rewards", "terminals", "timeouts",
             "episode_ids")

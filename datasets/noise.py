@@ -15,7 +15,7 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from benchmark.errors import UserError, unknown
+from datasets.errors import UserError, unknown
 
 Episodes = Sequence[np.ndarray]  # each (T+1, n): the states of one episode
 

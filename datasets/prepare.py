@@ -1,11 +1,11 @@
 """From a clean source to the noisy demonstrations an algorithm sees: one function, one place."""
 from __future__ import annotations
 
-from benchmark.errors import UserError
-from benchmark.tasks import get_task
 from datasets.demos import Demonstrations
+from datasets.errors import UserError
 from datasets.noise import canonical_noise, draw_noise
 from datasets.store import default_dataset_id, load_demonstrations
+from datasets.tasks import get_task
 from datasets.validate import check_demonstrations
 
 

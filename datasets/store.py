@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmark.atomic import write_json
-from benchmark.errors import UserError
-from benchmark.paths import data_root
-from benchmark.tasks import get_task
-from benchmark.versions import git_commit, package_versions
+from datasets.atomic import write_json
 from datasets.demos import Demonstrations, Episode, from_npz
+from datasets.errors import UserError
+from datasets.paths import data_root
+from datasets.tasks import get_task
+from datasets.versions import git_commit, package_versions
 
 DEMO_EPISODES = 50  # the paper's number of expert demonstrations
 COLLECT_SEED = 100_000  # episode i of the shipped data starts from env.reset(seed=COLLECT_SEED + i)
@@ -56,34 +56,6 @@ def checksum(folder: Path) -> str:
         h.update(str(f.relative_to(folder)).encode())
         h.update(f.read_bytes())
     return h.hexdigest()
-
-
-def collect(env: str, episodes: int = DEMO_EPISODES, seed: int = COLLECT_SEED) -> Demonstrations:
-    """Roll out the stored expert deterministically for `episodes` clean episodes."""
-    from datasets.expert import load_expert
-
-    task, expert = get_task(env), load_expert(env)
-    gym_env = task.make_env()
-    out = []
-    for i in range(episodes):
-        obs, _ = gym_env.reset(seed=seed + i)
-        states, actions, rewards = [obs], [], []
-        while True:
-            action = expert.act(obs)
-            obs, reward, terminated, truncated, _ = gym_env.step(action)
-            states.append(obs)
-            actions.append(action)
-            rewards.append(reward)
-            if terminated or truncated:
-                break
-        out.append(Episode(np.asarray(states), np.asarray(actions), np.asarray(rewards),
-                           bool(terminated), bool(truncated)))
-    returns = [ep.true_return for ep in out]
-    meta = {"env": env, "source": default_dataset_id(env), "episodes": episodes,
-            "reset_seeds": [seed, seed + episodes - 1], "expert_return": expert.return_mean,
-            "expert_seed": expert.meta["seed"], "demo_return_mean": float(np.mean(returns)),
-            "demo_return_std": float(np.std(returns))}
-    return Demonstrations(tuple(out), meta)
 
 
 def write_minari(demos: Demonstrations, dataset_id: str, root: Path | None = None) -> Path:
@@ -197,7 +169,7 @@ def load_demonstrations(source: str) -> Demonstrations:
 
 def _env_of(dataset) -> str | None:
     """The registry name of a Minari dataset's env, when it is one of ours."""
-    from benchmark.tasks import tasks
+    from datasets.tasks import tasks
 
     spec = dataset.spec.env_spec
     gym_id = spec.id if spec is not None else None

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmark.errors import UserError
+from datasets.errors import UserError
 
 FLOAT_FIELDS = ("observations", "actions", "next_observations", "rewards")
 

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from benchmark.cli import main
-from benchmark.runner import publish_run
+from benchmark.store import publish_run
 from datasets.store import load_demonstrations, write_minari
 from tests.conftest import run_bench
 
@@ -222,15 +222,15 @@ def test_two_publishers_of_one_run_one_wins(tmp_path):
     assert publish_run(first, final, {"return_mean": 1.0}) == {"return_mean": 1.0}
     (final / "keep").write_text("")  # a published run folder is never empty
     final_copy = tree(final)
-    import benchmark.runner as runner
+    import benchmark.store as store
 
     def racing(tmp_dir, final_dir):  # the other process renamed first: ours fails
         raise OSError(39, "Directory not empty")
-    original, runner.publish_dir = runner.publish_dir, racing
+    original, store.publish_dir = store.publish_dir, racing
     try:
         assert publish_run(second, final, {"return_mean": 2.0})["return_mean"] == 1.0
     finally:
-        runner.publish_dir = original
+        store.publish_dir = original
     assert not second.exists() and tree(final) == final_copy
 
 

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 import torch
 
-from benchmark.errors import UserError
 from benchmark.evaluation import evaluate
-from benchmark.tasks import get_task
+from benchmark.expert import load_expert
 from datasets.demos import from_npz
-from datasets.expert import load_expert
+from datasets.errors import UserError
 from datasets.noise import draw_noise
 from datasets.store import DEMO_EPISODES, load_demonstrations, write_minari
+from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
 

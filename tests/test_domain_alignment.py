@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from algorithms import ALGORITHMS
-from algorithms.alignment_probe import probe_data, ranking_auc, run_probe
+from algorithms.alignment_probe import probe_data, run_probe
 from algorithms.core.domain import noise_accuracy
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import shuffle_anchor

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from benchmark.expert import random_return
 from benchmark.spec import make_spec
 from benchmark.sweep import run_sweep
-from benchmark.tasks import get_task
-from datasets.expert import random_return
+from datasets.tasks import get_task
 
 pytestmark = pytest.mark.slow
 

@@ -2,11 +2,23 @@
 import numpy as np
 import pytest
 
-from benchmark.errors import UserError
-from datasets.anchor import broken_pairing, random_anchor, random_episodes, shuffle_anchor
+from datasets.anchor import (
+    broken_pairing,
+    random_anchor,
+    random_episodes,
+    shuffle_anchor,
+)
 from datasets.demos import Demonstrations, Episode
-from datasets.noise import (NOISES, PAPER_NOISES, Combined, Linear, canonical_noise, draw_noise,
-                            parse_noise)
+from datasets.errors import UserError
+from datasets.noise import (
+    NOISES,
+    PAPER_NOISES,
+    Combined,
+    Linear,
+    canonical_noise,
+    draw_noise,
+    parse_noise,
+)
 
 DIM = 11
 

@@ -7,10 +7,10 @@ import pytest
 
 from algorithms.base import deep_merge
 from algorithms.core.loop import make_ppo, make_vec_env
-from benchmark.errors import UserError
 from benchmark.overrides import check_overrides, parse_overrides
 from benchmark.spec import make_spec
-from benchmark.tasks import get_task
+from datasets.errors import UserError
+from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
 
@@ -82,3 +82,12 @@ def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
     use_root(tiny_root)  # the spec of the run: its dataset is the tiny root's
     assert runs.config_id.item() == make_spec("gail", "hopper", "none", 0, "smoke",
                                               overrides=parse_overrides(["ppo.n_epochs=5"])).config_id
+
+
+def test_learner_settings_are_checked_when_the_spec_is_made():
+    from algorithms.core.loop import check_learner_settings
+
+    with pytest.raises(ValueError, match="unknown learner setting n_epoch; valid: activation"):
+        check_learner_settings({"n_epoch": 5})
+    with pytest.raises(UserError, match="gail on hopper: unknown learning_rate_schedule 'cosine'"):
+        make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))

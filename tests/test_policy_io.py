@@ -13,7 +13,7 @@ from algorithms.core.adversarial import Standardizer
 from algorithms.core.loop import make_ppo, make_vec_env
 from algorithms.mlp import mlp
 from algorithms.policy_io import PolicySnapshot, from_mlp, from_ppo, from_sac
-from benchmark.tasks import get_task
+from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
 

@@ -1,10 +1,9 @@
 """`bench render`: a noisy state goes back into the simulator only when it is a configuration."""
-import numpy as np
 import pytest
 
 from benchmark.render import physical_problem, render_noise
-from benchmark.tasks import get_task
 from datasets.prepare import noisy_demonstrations
+from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
 

@@ -15,7 +15,7 @@ from algorithms.base import Algorithm
 from benchmark.spec import make_spec
 from benchmark.store import RUNS_CSV_COLUMNS
 from benchmark.sweep import run_sweep
-from benchmark.tasks import get_task
+from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
 SMOKE = ["--preset", "smoke", "--workers", "1"]
@@ -164,7 +164,7 @@ def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_r
     (["--algo", "bc", "--env", "hopper", "--noise", "salt"], "unknown noise 'salt'"),
     (["--algo", "bc", "--env", "hopper", "--preset", "huge"], "unknown preset 'huge'; valid choices: paper, quick, smoke"),
     (["--suite", "table9"], "unknown suite 'table9'"),
-    (["--algo", "bc", "--env", "hopper", "--seeds", "0"], "--seeds must be at least 1"),
+    (["--algo", "bc", "--env", "hopper", "--seeds", "0"], "--seeds must be between 1 and 1000"),
     (["--algo", "bc", "--env", "hopper", "--workers", "0"], "--workers must be at least 1"),
     (["--algo", "bc", "--env", "hopper", "--steps", "-5"], "--steps must be a positive number"),
     (["--algo", "bc"], "give --algo and --env"),

@@ -8,8 +8,8 @@ import torch
 from algorithms import get_algorithm
 from algorithms.core.loop import make_ppo, make_vec_env
 from algorithms.sail import RegularisedPPO, SailRewardModel
-from benchmark.tasks import get_task
 from datasets.prepare import noisy_demonstrations
+from datasets.tasks import get_task
 
 
 def ppo_settings() -> dict:

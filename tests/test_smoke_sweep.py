@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 from algorithms import ALGORITHMS, METHODS
-from benchmark.paths import data_root
-from benchmark.tasks import get_task
 from datasets.noise import PAPER_NOISES
+from datasets.paths import data_root
+from datasets.tasks import get_task
 from tests.conftest import run_bench
 
 
@@ -50,6 +50,8 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
         assert gwil[(env, "normal")] != pytest.approx(gwil[(env, "none")], rel=1e-6)
     report = run_bench("report", "--in", str(out), "--no-state-tsne", check=True)
     table = (out / "report" / "table1.md").read_text()
-    cells = 12 * (len(full) + len(variants))  # rows: 2 envs x 6 noises; variants ran one row each
-    assert f"{cells - 12 * len(full) - len(variants)} of {cells} cells missing" in table
+    # every method of the paper on its 2 envs x 6 noises: all 72 cells (variants ran one row each)
+    assert "Coverage of the paper's Table 1: 72 of 72 cells (dida 12 of 12, gwil 12 of 12" in table
+    assert all(f"| {v} |" in table or f" {v} |" in table for v in variants)
+    assert (out / "report" / "index.html").exists()
     assert (out / "report" / "figures" / "learning_curves.png").exists() and "stats.md" in report.stdout

@@ -5,10 +5,10 @@ import numpy as np
 import pandas as pd
 
 from benchmark.evaluation import evaluate
+from benchmark.expert import load_expert
 from benchmark.report.tables import cell_table, paper_stands, table1_markdown
 from benchmark.standing import hold_pose_policy, stands_still, velocity_threshold
-from benchmark.tasks import get_task
-from datasets.expert import load_expert
+from datasets.tasks import get_task
 
 HOPPER = get_task("hopper")
 
@@ -60,7 +60,7 @@ def test_standing_cells_are_marked_and_never_bold():
                       normalized_return=0.17, stands_still=False)]
     md = table1_markdown(cell_table(pd.DataFrame(rows)))
     first = md.split("## Normalised")[0]
-    assert "| gaussian | 1000.5 ± 0.5 †2/2 | 600.0 ± 0.0 | **700.0 ± 0.0** |" in first  # dida, sail, gail
+    assert "| gaussian (mu=0, sigma=0.1) | 1000.5 ± 0.5 †2/2 | 600.0 ± 0.0 | **700.0 ± 0.0** |" in first  # dida, sail, gail
     paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
     assert "1021.5 ± 0.3 †" in paper and "**1021.5" not in paper
 

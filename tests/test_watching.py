@@ -1,6 +1,5 @@
 """Following a run: one progress line per evaluation when not on a terminal, and TensorBoard
 events under a readable name with SB3's learner scalars and the reward model's diagnostics."""
-import pytest
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from benchmark.progress import Progress, format_duration

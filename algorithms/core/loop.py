@@ -19,15 +19,31 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from algorithms.context import RunContext
 from algorithms.core.recorder import TransitionRecorder
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
 from algorithms.policy_io import from_ppo
-from benchmark.errors import NonFiniteError
+from datasets.errors import NonFiniteError
 
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
             "vf_coef", "max_grad_norm")
 LEARNING_RATE_SCHEDULES = ("constant", "linear")
+LEARNER_KEYS = (*PPO_KEYS, "n_envs", "learning_rate", "learning_rate_schedule", "adam_fused", "policy_hidden",
+                "value_hidden", "activation", "normalize_reward")
+
+
+def check_learner_settings(ppo_cfg: dict[str, Any]) -> None:
+    """The shared learner's settings as `make_ppo` reads them: an unknown key (a typo in a YAML
+    file) or an unknown schedule or activation fails here, when the spec is made, not in a run."""
+    unknown_keys = sorted(set(ppo_cfg) - set(LEARNER_KEYS))
+    if unknown_keys:
+        raise ValueError(f"unknown learner setting {', '.join(unknown_keys)}; valid: {', '.join(sorted(LEARNER_KEYS))}")
+    if ppo_cfg.get("learning_rate_schedule", "constant") not in LEARNING_RATE_SCHEDULES:
+        raise ValueError(f"unknown learning_rate_schedule {ppo_cfg['learning_rate_schedule']!r}; "
+                         f"valid: {', '.join(LEARNING_RATE_SCHEDULES)}")
+    if ppo_cfg.get("activation", "tanh") not in ACTIVATIONS:
+        raise ValueError(f"unknown activation {ppo_cfg['activation']!r}; valid: {', '.join(ACTIVATIONS)}")
 
 
 class ReturnScaler:
@@ -154,7 +170,7 @@ class RewardLearningCallback(BaseCallback):
             self.logger.record(f"reward_model/{key}", value)
 
 
-def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
+def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
                             warm_start: Callable[[PPO, VecNormalize], None] | None = None) -> None:
     """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way.
 
@@ -162,8 +178,8 @@ def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO]
     fresh policy before the first rollout (SAIL); neither changes the loop.
     """
     cfg = ctx.config["ppo"]
-    recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.spec.seed)
-    model = make_ppo(norm, cfg, ctx.spec.seed, ppo_class=ppo_class)
+    recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.seed)
+    model = make_ppo(norm, cfg, ctx.seed, ppo_class=ppo_class)
     model.set_logger(configure_logger(str(ctx.tensorboard_dir), ["tensorboard"]))  # SB3's losses per rollout
     if warm_start is not None:
         warm_start(model, norm)
@@ -176,7 +192,7 @@ def train_with_reward_model(ctx, reward_model: RewardModel, ppo_class: type[PPO]
 
     scaler = ReturnScaler(cfg["n_envs"], cfg["gamma"]) if cfg["normalize_reward"] else None
     callback = RewardLearningCallback(reward_model, recorder, ctx.budget,
-                                      EvalSchedule(ctx.spec.eval_points(), on_eval), scaler)
+                                      EvalSchedule(sorted(ctx.eval_points), on_eval), scaler)
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.evaluate_due(final=True)
     ctx.finish(act, from_ppo(model, norm))

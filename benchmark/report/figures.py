@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 
 from benchmark.report.load import Results  # noqa: E402
 from benchmark.report.tables import base_method, method_order, row_order  # noqa: E402
-from benchmark.tasks import tasks  # noqa: E402
+from datasets.tasks import tasks  # noqa: E402
 
 plt.rcParams.update({"font.size": 8, "axes.titlesize": 8, "axes.labelsize": 8, "legend.fontsize": 7,
                      "xtick.labelsize": 7, "ytick.labelsize": 7, "figure.dpi": 150})
@@ -229,8 +229,8 @@ def gaussian_scale(results: Results, out: Path) -> tuple[list[Path], str | None]
 def state_tsne(envs: list[str], out: Path, per_class: int = 300) -> tuple[list[Path], str | None]:
     """The paper's Figure 1 and its full appendix figure: states of the clean expert, a random
     policy and each noise type, from the shipped demonstrations (seed 0 operators)."""
-    from benchmark.errors import UserError
     from datasets.anchor import random_anchor
+    from datasets.errors import UserError
     from datasets.noise import PAPER_NOISES
     from datasets.prepare import noisy_demonstrations
 

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from benchmark.store import run_dir
+
 STYLE = """
 body { font: 14px/1.45 system-ui, sans-serif; margin: 2em auto; max-width: 78em; padding: 0 1em; color: #222; }
 table { border-collapse: collapse; margin: 0.6em 0 1.2em; font-size: 13px; }
@@ -82,7 +84,7 @@ def runs_table(runs: pd.DataFrame, out: Path) -> str:
     head = ["column", "env", "noise", "seed", "return", "normalised", "stands still", "config id", "files"]
     rows = []
     for r in runs.sort_values(["algo", "env", "noise", "seed"]).itertuples():
-        folder = Path(r.folder) / "runs" / r.run_id
+        folder = run_dir(r.folder, r.run_id)
         videos = sorted(folder.glob("*.gif"))
         files = " ".join(filter(None, [_link(folder / "config.json", out, "config"),
                                        _link(folder / "metrics.csv", out, "curve"),

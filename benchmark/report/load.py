@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmark.errors import UserError
-from benchmark.store import run_identity
+from benchmark.store import run_dir, run_identity
+from datasets.errors import UserError
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,7 @@ class Results:
         """Every run's metrics.csv stacked, with algo, env, noise, seed attached."""
         frames = []
         for run in self.runs.itertuples():
-            path = Path(run.folder) / "runs" / run.run_id / "metrics.csv"
+            path = run_dir(run.folder, run.run_id) / "metrics.csv"
             if path.exists():
                 frame = pd.read_csv(path)
                 frame[["algo", "env", "noise", "seed"]] = run.algo, run.env, run.noise, run.seed
@@ -33,7 +33,7 @@ class Results:
         """(algo, env, noise, seed) -> embedding snapshots, for the runs that wrote them (DIDA, TPIL)."""
         out = {}
         for run in self.runs.itertuples():
-            files = sorted((Path(run.folder) / "runs" / run.run_id / "snapshots").glob("round_*.npz"))
+            files = sorted((run_dir(run.folder, run.run_id) / "snapshots").glob("round_*.npz"))
             if files:
                 out[(run.algo, run.env, run.noise, run.seed)] = files
         return out
@@ -63,7 +63,7 @@ def load_results(folders: list[Path]) -> Results:
     runs = pd.concat(frames, ignore_index=True).drop_duplicates("run_id")
     for col in ("return_mean", "return_std", "normalized_return", "best_return", "best_normalized_return"):
         runs[col] = pd.to_numeric(runs[col], errors="coerce")
-    identity = pd.DataFrame([run_identity(Path(f) / "runs" / r) for f, r in zip(runs.folder, runs.run_id)],
+    identity = pd.DataFrame([run_identity(run_dir(f, r)) for f, r in zip(runs.folder, runs.run_id)],
                             index=runs.index, columns=["label", "config_id"])
     runs[["label", "config_id"]] = identity  # from config.json: runs.csv files older than the columns lack them
     runs["method"] = runs.algo

@@ -13,8 +13,8 @@ import math
 import pandas as pd
 
 from benchmark.paths import CONFIG_DIR
-from benchmark.tasks import tasks
 from datasets.noise import PAPER_NOISES, parse_noise
+from datasets.tasks import tasks
 
 PAPER_METHOD_ORDER = ("dida", "gwil", "sail", "tpil", "gail", "bc")
 DASH = "—"

@@ -4,7 +4,7 @@ from __future__ import annotations
 import subprocess
 from importlib import metadata
 
-from benchmark.paths import PROJECT_ROOT
+from datasets.paths import PROJECT_ROOT
 
 PACKAGES = ("torch", "gymnasium", "mujoco", "stable-baselines3", "minari", "numpy", "POT",
             "scikit-learn", "pandas")

@@ -17,12 +17,15 @@ import torch
 import yaml
 
 from algorithms.mlp import ACTIVATIONS
-from benchmark.atomic import publish_dir, staging_dir, write_json
-from benchmark.errors import UserError, unknown
 from benchmark.evaluation import evaluate
-from benchmark.paths import CONFIG_DIR, data_root
-from benchmark.tasks import Task, get_task
-from benchmark.versions import git_commit, package_versions
+from benchmark.paths import CONFIG_DIR
+from datasets.atomic import publish_dir, staging_dir, write_json
+from datasets.demos import Demonstrations, Episode
+from datasets.errors import UserError, unknown
+from datasets.paths import data_root
+from datasets.store import COLLECT_SEED, DEMO_EPISODES, default_dataset_id
+from datasets.tasks import Task, get_task
+from datasets.versions import git_commit, package_versions
 
 OBS_CLIP = 10.0  # VecNormalize's default clip_obs, applied identically at inference
 EVAL_EPISODES = 100  # the paper's protocol for the expert's return
@@ -143,3 +146,29 @@ def load_expert(env: str) -> ExpertPolicy:
     if not (folder / "policy.pt").exists():
         raise UserError(f"no expert for {env!r} at {folder}; train one with `bench expert --env {env}`")
     return _load_from(folder)
+
+
+def collect(env: str, episodes: int = DEMO_EPISODES, seed: int = COLLECT_SEED) -> Demonstrations:
+    """Roll out the stored expert deterministically for `episodes` clean episodes."""
+    task, expert = get_task(env), load_expert(env)
+    gym_env = task.make_env()
+    out = []
+    for i in range(episodes):
+        obs, _ = gym_env.reset(seed=seed + i)
+        states, actions, rewards = [obs], [], []
+        while True:
+            action = expert.act(obs)
+            obs, reward, terminated, truncated, _ = gym_env.step(action)
+            states.append(obs)
+            actions.append(action)
+            rewards.append(reward)
+            if terminated or truncated:
+                break
+        out.append(Episode(np.asarray(states), np.asarray(actions), np.asarray(rewards),
+                           bool(terminated), bool(truncated)))
+    returns = [ep.true_return for ep in out]
+    meta = {"env": env, "source": default_dataset_id(env), "episodes": episodes,
+            "reset_seeds": [seed, seed + episodes - 1], "expert_return": expert.return_mean,
+            "expert_seed": expert.meta["seed"], "demo_return_mean": float(np.mean(returns)),
+            "demo_return_std": float(np.std(returns))}
+    return Demonstrations(tuple(out), meta)

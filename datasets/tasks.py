@@ -1,4 +1,4 @@
-"""The task registry: one frozen record per environment, loaded from `configs/tasks.yaml`."""
+"""The task registry: one frozen record per environment, loaded from `datasets/configs/tasks.yaml`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -7,8 +7,8 @@ from functools import lru_cache
 import gymnasium as gym
 import yaml
 
-from benchmark.errors import unknown
-from benchmark.paths import CONFIG_DIR
+from datasets.errors import unknown
+from datasets.paths import DATASETS_CONFIG_DIR
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ class Task:
 
 @lru_cache(maxsize=None)
 def tasks() -> dict[str, Task]:
-    raw = yaml.safe_load((CONFIG_DIR / "tasks.yaml").read_text())
+    raw = yaml.safe_load((DATASETS_CONFIG_DIR / "tasks.yaml").read_text())
     return {name: Task(name=name, **rec) for name, rec in raw.items()}
 
 
