@@ -9,10 +9,10 @@
 # learning rate 3e-4) is unchanged, but the policy runs on a batch of 16 per step instead of one
 # (128 forward passes per rollout instead of 2,048), and fused Adam does each of the 320 minibatch
 # steps in fewer kernels. Bare PPO on Hopper: 1,070 -> 2,390 env steps/s on one core; GAIL at
-# `quick` kept its score (0.93 on 3 seeds, 0.95 before); PPO on the true reward scored lower on
-# average (0.49 against 0.76, spreads overlapping; 8 x 256: 0.66): this setting needs another
-# check before a Table 1 campaign (README). SAIL: 0.58 (0.52 before). Faster settings that learned worse
-# are recorded there (minibatch 256: GAIL 0.60 and 0.07; with learning rate 1e-3: 0.88 mean). The
+# `quick` kept its score (0.93 on 3 seeds, 0.95 before); PPO on the true reward too, over 8 seeds
+# per setting (0.74 +- 0.28 against 0.81 +- 0.16; the first 3 seeds had suggested 0.49 against
+# 0.76). SAIL: 0.57 (0.52 before). Faster settings that learned worse are recorded there
+# (minibatch 256: GAIL 0.60 and 0.07; with learning rate 1e-3: 0.88 mean; 5 epochs: 0.65). The
 # previous setting (1 x 2048, plain Adam) is what `bench perf --whole-run --baseline` times.
 default:
   n_envs: 16
