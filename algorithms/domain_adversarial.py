@@ -16,24 +16,10 @@ import torch
 import torch.nn.functional as F
 
 from algorithms.context import RunContext
-from algorithms.core.adversarial import (
-    Discriminator,
-    Standardizer,
-    accuracy,
-    as_tensor,
-    discriminator_loss,
-    reward_from_logits,
-)
-from algorithms.core.domain import (
-    RunningStandardizer,
-    ScalarStandardizer,
-    adaptive_rate,
-    confusion_distribution,
-    das_mix,
-    domain_weight,
-    noise_accuracy,
-    reverse_gradient,
-)
+from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
+                                         reward_from_logits)
+from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
+                                    das_mix, domain_weight, noise_accuracy, reverse_gradient)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp

@@ -9,16 +9,8 @@ import torch
 
 from algorithms.base import Algorithm
 from algorithms.context import RunContext
-from algorithms.core.adversarial import (
-    Discriminator,
-    Standardizer,
-    accuracy,
-    as_tensor,
-    discriminator_loss,
-    interpolate_gradient_penalty,
-    reward_from_logits,
-    sample_rows,
-)
+from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
+                                         interpolate_gradient_penalty, reward_from_logits, sample_rows)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 

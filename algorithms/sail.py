@@ -38,13 +38,8 @@ from torch import nn
 
 from algorithms.base import Algorithm
 from algorithms.context import RunContext
-from algorithms.core.adversarial import (
-    Discriminator,
-    Standardizer,
-    as_tensor,
-    interpolate_gradient_penalty,
-    sample_rows,
-)
+from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor, interpolate_gradient_penalty,
+                                         sample_rows)
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp

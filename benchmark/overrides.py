@@ -1,6 +1,6 @@
 """`bench run --set KEY=VALUE`: change a method or learner setting for one sweep, checked first.
 
-A key is a dotted path into an algorithm's resolved settings (`disc_lr`, `ppo.n_epochs`); only
+A key is a dotted path into an algorithm's resolved settings (`lambda0`, `ppo.n_epochs`); only
 settings that exist can be set, and a value must have the type the setting has (an integer
 setting takes an integer, a float setting any finite number, a list a list). The overridden
 settings are part of the spec, so they change the run id and are recorded in `config.json`.
@@ -119,7 +119,7 @@ def _typed(key: str, text: str, value: Any, current: Any, algo: str) -> Any:
         kinds = {type(v) for v in current}
         if kinds and not all(type(v) in kinds or (float in kinds and type(v) is int) for v in value):
             fail(f"a list of {' or '.join(sorted(k.__name__ for k in kinds))}")
-        return value
+        return [float(v) for v in value] if kinds == {float} else value
     fail(type(current).__name__)
 
 

@@ -25,13 +25,7 @@ from benchmark.evaluation import evaluate
 from benchmark.progress import Progress
 from benchmark.spec import RunSpec
 from benchmark.standing import stands_still
-from benchmark.store import (
-    base_result,
-    publish_run,
-    run_config,
-    run_dir,
-    staging_folder,
-)
+from benchmark.store import base_result, publish_run, run_config, run_dir, staging_folder
 from datasets.atomic import write_json
 from datasets.errors import NonFiniteError
 from datasets.prepare import noisy_demonstrations

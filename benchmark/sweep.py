@@ -13,12 +13,7 @@ from benchmark.overrides import Overrides, check_overrides
 from benchmark.paths import check_outside_store, writable_folder
 from benchmark.progress import format_duration, progress_mode
 from benchmark.spec import RunSpec, make_spec
-from benchmark.store import (
-    finished_results,
-    is_ok,
-    remove_stale_staging,
-    write_runs_csv,
-)
+from benchmark.store import finished_results, is_ok, remove_stale_staging, write_runs_csv
 from datasets.errors import UserError, unknown
 from datasets.noise import PAPER_NOISES, parse_noise, split_noises
 from datasets.tasks import tasks

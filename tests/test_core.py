@@ -7,17 +7,8 @@ import pytest
 import torch
 
 from algorithms.base import env_settings
-from algorithms.core.adversarial import (
-    discriminator_loss,
-    interpolate_gradient_penalty,
-    reward_from_logits,
-)
-from algorithms.core.loop import (
-    EvalSchedule,
-    RewardLearningCallback,
-    make_ppo,
-    make_vec_env,
-)
+from algorithms.core.adversarial import discriminator_loss, interpolate_gradient_penalty, reward_from_logits
+from algorithms.core.loop import EvalSchedule, RewardLearningCallback, make_ppo, make_vec_env
 from algorithms.core.reward_model import TrueReward
 from algorithms.gail import GailRewardModel
 from datasets.tasks import get_task

@@ -7,13 +7,7 @@ import torch
 from scipy import stats
 
 from algorithms import ALGORITHMS
-from algorithms.core.domain import (
-    adaptive_rate,
-    confusion_distribution,
-    das_mix,
-    domain_weight,
-    reverse_gradient,
-)
+from algorithms.core.domain import adaptive_rate, confusion_distribution, das_mix, domain_weight, reverse_gradient
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import shuffle_anchor
 

@@ -10,13 +10,7 @@ import ot
 import pytest
 
 from algorithms.core.loop import segment_ids
-from algorithms.gwil import (
-    GwilRewardModel,
-    gw_coupling,
-    gw_rewards,
-    gw_step_costs,
-    normalised_distances,
-)
+from algorithms.gwil import GwilRewardModel, gw_coupling, gw_rewards, gw_step_costs, normalised_distances
 from datasets.prepare import noisy_demonstrations
 
 CFG = {"max_points": 100, "expert_points": 50, "action_weight": 1.0, "reward_buffer": 20480}

@@ -2,23 +2,10 @@
 import numpy as np
 import pytest
 
-from datasets.anchor import (
-    broken_pairing,
-    random_anchor,
-    random_episodes,
-    shuffle_anchor,
-)
+from datasets.anchor import broken_pairing, random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations, Episode
 from datasets.errors import UserError
-from datasets.noise import (
-    NOISES,
-    PAPER_NOISES,
-    Combined,
-    Linear,
-    canonical_noise,
-    draw_noise,
-    parse_noise,
-)
+from datasets.noise import NOISES, PAPER_NOISES, Combined, Linear, canonical_noise, draw_noise, parse_noise
 
 DIM = 11
 

@@ -2,16 +2,8 @@
 import numpy as np
 import pytest
 
-from benchmark.report.stats import (
-    aggregate,
-    bootstrap_interval,
-    interval_informative,
-    iqm,
-    mean,
-    performance_profile,
-    probability_of_improvement,
-    probability_of_improvement_interval,
-)
+from benchmark.report.stats import (aggregate, bootstrap_interval, interval_informative, iqm, mean, performance_profile,
+                                    probability_of_improvement, probability_of_improvement_interval)
 
 
 def test_iqm_is_the_mean_of_the_middle_half():

@@ -9,23 +9,9 @@ import pandas as pd
 from benchmark.paths import PROJECT_ROOT
 from benchmark.report import figures
 from benchmark.report.load import Results, load_results, task_scores
-from benchmark.report.stats import (
-    MIN_RUNS_FOR_INTERVAL,
-    aggregate,
-    bootstrap_interval,
-    interval_informative,
-    iqm,
-    mean,
-    probability_of_improvement,
-    probability_of_improvement_interval,
-)
-from benchmark.report.tables import (
-    cell_table,
-    method_order,
-    standing_flags,
-    table1_latex,
-    table1_markdown,
-)
+from benchmark.report.stats import (MIN_RUNS_FOR_INTERVAL, aggregate, bootstrap_interval, interval_informative, iqm,
+                                    mean, probability_of_improvement, probability_of_improvement_interval)
+from benchmark.report.tables import cell_table, method_order, standing_flags, table1_latex, table1_markdown
 from datasets.atomic import write_text
 
 NOT_INFORMATIVE = f"n/a (< {MIN_RUNS_FOR_INTERVAL} runs per task)"
