@@ -63,12 +63,7 @@ def cmd_expert(args) -> int:
     if args.steps is not None and args.steps < 1:
         raise UserError(f"--steps must be a positive number, got {args.steps}")
     from benchmark.expert import collect, load_expert, train_expert
-    from datasets.store import (
-        DEMO_EPISODES,
-        default_dataset_id,
-        minari_root,
-        write_minari,
-    )
+    from datasets.store import DEMO_EPISODES, default_dataset_id, minari_root, write_minari
 
     folder = train_expert(args.env, steps=args.steps, seed=args.seed, force=args.force,
                           progress=not args.quiet)
@@ -86,12 +81,7 @@ def cmd_data(args) -> int:
     from benchmark.paths import check_outside_store, writable_folder
     from datasets.paths import data_root
     from datasets.prepare import noisy_demonstrations
-    from datasets.store import (
-        dataset_fingerprint,
-        default_dataset_id,
-        minari_root,
-        write_minari,
-    )
+    from datasets.store import dataset_fingerprint, default_dataset_id, minari_root, write_minari
 
     check_seed(args.seed)
     if args.format == "npz" and args.out is None:
@@ -106,6 +96,11 @@ def cmd_data(args) -> int:
             raise UserError(f"{args.out} already exists; pass --force to overwrite it")
         if not args.out.parent.is_dir() or not writable_folder(args.out.parent):
             raise UserError(f"--out {args.out}: {args.out.parent} is not a writable folder")
+    if args.download:
+        if args.source is None:
+            raise UserError("--download needs --source (a remote Minari dataset id)")
+        from datasets.store import download
+        download(args.source)
     demos = noisy_demonstrations(args.env, args.noise, args.seed, args.episodes, args.source)
     if args.format == "npz":
         demos.save_npz(args.out)
@@ -141,8 +136,18 @@ def cmd_references(args) -> int:
     return 0
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("dida-bench")
+    except PackageNotFoundError:
+        return "not installed"
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="bench", description=__doc__)
+    p.add_argument("--version", action="version", version=f"bench (dida-bench) {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     sub.add_parser("list", help="registered environments, noises, algorithms, presets and suites")
@@ -160,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=0, help="draws the noise operator")
     d.add_argument("--episodes", type=int, help="use the first K episodes (default: all)")
     d.add_argument("--source", help="a local Minari dataset id, a dataset folder or an .npz file")
+    d.add_argument("--download", action="store_true",
+                   help="fetch --source with Minari's own download when it is a remote Minari id not found locally")
     d.add_argument("--format", choices=("minari", "npz"), default="minari")
     d.add_argument("--out", type=Path, help="output file for --format npz")
     d.add_argument("--force", action="store_true", help="overwrite --out")

@@ -25,6 +25,8 @@ def add_commands(sub) -> None:
     r.add_argument("--label", help="name this variant in runs.csv, tables and figures (part of the run id)")
     r.add_argument("--dataset", help="demonstrations to use instead of the shipped ones: a Minari dataset id or "
                    "folder, its data/*.hdf5 file, or a D4RL-style .npz (one env; its checksum enters the run id)")
+    r.add_argument("--download", action="store_true",
+                   help="fetch --dataset with Minari's own download when it is a remote Minari id not found locally")
     r.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     r.add_argument("--backend", default="local",
                    help="local (a process pool) | ray (Ray tasks) | slurm (a submitit job array); default local")
@@ -201,6 +203,11 @@ def cmd_run(args) -> int:
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
     from benchmark.overrides import check_label, parse_overrides
     dataset = args.dataset or (suite.dataset if args.suite else None)
+    if args.download:
+        if dataset is None:
+            raise UserError("--download needs --dataset (a remote Minari dataset id)")
+        from datasets.store import download
+        download(dataset)
     if dataset is not None and Path(dataset).expanduser().exists():
         dataset = str(Path(dataset).expanduser().resolve())  # workers may run elsewhere
     specs = grid_specs(grid, args.preset, args.steps, parse_overrides(args.overrides), check_label(args.label),

@@ -98,8 +98,8 @@ def _resolve(source: str) -> Path:
     if path.is_file() and path.suffix == ".hdf5" and path.parent.name == "data":
         return path.parent.parent  # a Minari dataset's own data file
     candidates = [minari_root() / source]
-    user_root = os.environ.get("MINARI_DATASETS_PATH", str(Path.home() / ".minari" / "datasets"))
-    candidates.append(Path(user_root) / source)
+    user_root = user_minari_root()
+    candidates.append(user_root / source)
     for c in candidates:
         if (c / "data").is_dir():
             return c
@@ -109,7 +109,27 @@ def _resolve(source: str) -> Path:
                         f"`bench expert --env {env}` (trains the expert, then collects its demos)")
     raise UserError(f"dataset {source!r} not found: not a folder, and not an id under "
                     f"{candidates[0].parent if '/' not in source else minari_root()} or {user_root} "
-                    "(pass a local Minari dataset id, a dataset folder, or an .npz file)")
+                    "(pass a local Minari dataset id, a dataset folder, or an .npz file; --download fetches "
+                    "a remote Minari dataset)")
+
+
+def user_minari_root() -> Path:
+    """Where Minari itself keeps datasets (and downloads them to)."""
+    return Path(os.environ.get("MINARI_DATASETS_PATH", str(Path.home() / ".minari" / "datasets")))
+
+
+def download(source: str) -> None:
+    """Fetch a remote Minari dataset with Minari's own download (into its own root), unless the
+    source is already local: a folder, a file, or an id found locally."""
+    path = Path(source).expanduser()
+    if path.exists() or any((root / source / "data").is_dir() for root in (minari_root(), user_minari_root())):
+        return
+    import minari
+
+    try:
+        minari.download_dataset(source)
+    except Exception as e:  # no network, an unknown id, a server error: Minari raises many types
+        raise UserError(f"could not download Minari dataset {source!r} ({type(e).__name__}: {e})".splitlines()[0]) from None
 
 
 def dataset_fingerprint(source: str) -> str:

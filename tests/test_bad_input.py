@@ -259,3 +259,31 @@ def test_user_datasets_run_and_match_the_shipped_data(tiny_root, use_root, tmp_p
     demo_mean = float(np.mean([ep.true_return for ep in load_demonstrations(str(npz)).episodes]))
     assert result["expert_reference"] == "dataset" and result["expert_reference_return"] == pytest.approx(demo_mean)
     assert result["return_mean"] == returns["shipped"]  # the same data as clean, scored otherwise
+
+
+def test_a_remote_minari_id_is_fetched_only_when_asked(bench, tiny_root, use_root, tmp_path, monkeypatch):
+    """Offline: Minari's download is replaced by a copy of a local dataset into Minari's root."""
+    import minari
+
+    user_root = tmp_path / "minari-root"
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(user_root))
+    fetched = []
+
+    def fake_download(dataset_id, force_download=False):
+        fetched.append(dataset_id)
+        shutil.copytree(tiny_root / "minari" / "bench" / "hopper" / "expert-v0", user_root / dataset_id)
+    monkeypatch.setattr(minari, "download_dataset", fake_download)
+    args = ["data", "--env", "hopper", "--source", "mujoco/hopper/remote-v0", "--format", "npz"]
+    code, err = bench(*args, "--out", tmp_path / "x.npz")
+    assert code == 2 and "--download fetches a remote Minari dataset" in err[0] and not fetched
+    code, err = bench(*args, "--out", tmp_path / "x.npz", "--download")
+    assert code == 0 and fetched == ["mujoco/hopper/remote-v0"] and (tmp_path / "x.npz").exists(), err
+    code, err = bench(*RUN, "--dataset", "mujoco/hopper/remote-v0", "--download", "--out", tmp_path / "s")
+    assert code == 0 and fetched == ["mujoco/hopper/remote-v0"], err  # already local: not fetched again
+
+    def offline(dataset_id, force_download=False):
+        raise ConnectionError("no network")
+    monkeypatch.setattr(minari, "download_dataset", offline)
+    code, err = bench(*args, "--out", tmp_path / "y.npz", "--download", "--source", "mujoco/ant/other-v0")
+    assert code == 2 and err == ["bench: error: could not download Minari dataset 'mujoco/ant/other-v0' "
+                                 "(ConnectionError: no network)"]

@@ -1,6 +1,7 @@
 """Saved policies: pickle-free, reloaded they act bit for bit like the trained policy, and
 `bench eval` reproduces a run's final result from them."""
 import json
+import os
 
 import numpy as np
 import pytest
@@ -88,9 +89,11 @@ def test_a_video_is_rendered_offscreen(tiny_root, tmp_path, use_root):
               "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     try:
         gif = write_video(next((out / "runs").iterdir()), tmp_path / "v.gif", max_steps=10, size=64)
-    except Exception as e:  # no EGL on this machine: the README names the packages
+    except Exception as e:  # no EGL here: the README names the packages; CI machines must have it
+        if os.environ.get("CI"):
+            raise
         pytest.skip(f"offscreen MuJoCo rendering unavailable here: {e}")
     image = Image.open(gif)
-    assert image.n_frames >= 5 and image.size == (64, 64)
+    assert image.n_frames == 6 and image.size == (64, 64)  # start + 10 steps, every 2nd frame kept
     image.seek(2)
     assert np.asarray(image.convert("RGB")).std() > 5  # a scene, not a blank frame

@@ -1,4 +1,6 @@
 """`bench render`: a noisy state goes back into the simulator only when it is a configuration."""
+import os
+
 import pytest
 
 from benchmark.render import physical_problem, render_noise
@@ -20,13 +22,17 @@ def test_expert_states_are_configurations_and_broken_ones_are_named():
     assert physical_problem(env, sunk) == "root height -0.30 m: the body would be inside the floor"
 
 
-def test_render_writes_frames_and_tsne(tmp_path):
+@pytest.mark.parametrize("noise", ["shuffle", "gaussian"])
+def test_render_writes_frames_and_tsne(tmp_path, noise):
     try:
-        paths = render_noise(get_task("hopper"), "doubly-stochastic", tmp_path, per_class=60)
-    except Exception as e:  # no EGL on this machine: the README names the packages
+        paths = render_noise(get_task("hopper"), noise, tmp_path, per_class=60)
+    except Exception as e:  # no EGL here: the README names the packages; CI machines must have it
+        if os.environ.get("CI"):
+            raise
         pytest.skip(f"offscreen MuJoCo rendering unavailable here: {e}")
-    assert {p.name for p in paths} == {f"noise_{kind}_hopper_doubly-stochastic.{ext}"
+    assert {p.name for p in paths} == {f"noise_{kind}_hopper_{noise}.{ext}"
                                        for kind in ("frames", "tsne") for ext in ("png", "pdf")}
+    assert all(p.stat().st_size > 5000 for p in paths)
 
 
 def test_render_bad_input():

@@ -41,8 +41,38 @@ def test_report_from_the_fixture(tmp_path):
     assert page.count('src="data:image/png;base64,') == len(list((out / "figures").glob("*.png")))
     assert "<h2>Table 1: final return" in page and "<th>dida-no-das</th>" in page
     assert "<h2>Runs (32)</h2>" in page and page.count(">config</a>") == 32 and page.count(">curve</a>") == 32
+    _every_link_resolves(out / "index.html")
     stats_md = (out / "stats.md").read_text()
     assert "P(dida > X)" in stats_md and "| gail | 4 |" in stats_md
+
+
+def _every_link_resolves(page_path: Path) -> None:
+    """Every file a page links to exists, every #anchor names an id on the page, every image is embedded."""
+    from html.parser import HTMLParser
+
+    class Links(HTMLParser):
+        hrefs, ids, images = [], set(), []
+
+        def handle_starttag(self, tag, attrs):
+            attrs = dict(attrs)
+            if "id" in attrs:
+                self.ids.add(attrs["id"])
+            if tag == "a":
+                self.hrefs.append(attrs["href"])
+            if tag == "img":
+                self.images.append(attrs["src"])
+
+    links = Links()
+    links.feed(page_path.read_text())
+    assert links.hrefs and links.images
+    for href in links.hrefs:
+        if href.startswith("#"):
+            assert href[1:] in links.ids, href
+        else:
+            assert (page_path.parent / href).exists(), href
+    assert all(src.startswith("data:image/png;base64,") for src in links.images)
+    cell_links = [h for h in links.hrefs if h.startswith("#runs-")]
+    assert len(cell_links) >= 16  # every filled Table 1 cell links to its runs
 
 
 def test_partial_and_combined_folders(tmp_path):

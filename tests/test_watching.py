@@ -34,3 +34,8 @@ def test_a_run_reports_progress_and_writes_readable_tensorboard(tiny_root, tmp_p
     tags = set(accumulator.Tags()["scalars"])
     assert {"train/policy_gradient_loss", "train/value_loss", "train/entropy_loss"} <= tags, tags
     assert {"reward_model/disc_loss", "reward_model/learned_reward_mean", "eval/return_mean"} <= tags, tags
+
+
+def test_bench_version():
+    proc = run_bench("--version", check=True)
+    assert proc.stdout.strip() == "bench (dida-bench) 0.1.0"

@@ -32,6 +32,11 @@ def _inline(text: str) -> str:
     return re.sub(r"\[(.+?)\]\((.+?)\)", r'<a href="\2">\1</a>', text)
 
 
+def cell_anchor(column: str, env: str, noise_text: str) -> str:
+    """The id of a Table 1 cell's first run row, so a cell links to the runs it pools."""
+    return "runs-" + re.sub(r"[^A-Za-z0-9]+", "-", f"{column}-{env}-{noise_text}").strip("-").lower()
+
+
 def _cell_class(text: str) -> str:
     if "†" in text:
         return ' class="standing"'
@@ -48,8 +53,15 @@ def markdown_to_html(markdown: str) -> str:
         if table:
             rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in table if not set(line) <= set("|-: ")]
             head, body = rows[0], rows[1:]
+            cell_table = head[:2] == ["env", "noise"]  # Table 1's grids: each cell links to its runs
+
+            def cell(row, i, c):
+                text = _inline(c)
+                if cell_table and i >= 2 and c.strip() not in ("—", "") and "configs differ" not in c:
+                    text = f'<a href="#{cell_anchor(_plain(head[i]), row[0], row[1])}">{text}</a>'
+                return f"<td{_cell_class(c)}>{text}</td>"
             out.append("<table><tr>" + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"
-                       + "".join("<tr>" + "".join(f"<td{_cell_class(c)}>{_inline(c)}</td>" for c in row) + "</tr>"
+                       + "".join("<tr>" + "".join(cell(row, i, c) for i, c in enumerate(row)) + "</tr>"
                                  for row in body) + "</table>")
             table.clear()
 
@@ -69,6 +81,10 @@ def markdown_to_html(markdown: str) -> str:
     return "\n".join(out)
 
 
+def _plain(text: str) -> str:
+    return text.replace("**", "").strip()
+
+
 def _figure(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode()
     return (f'<figure><img alt="{path.stem}" src="data:image/png;base64,{data}">'
@@ -82,8 +98,13 @@ def _link(target: Path, out: Path, text: str) -> str:
 def runs_table(runs: pd.DataFrame, out: Path) -> str:
     """A row per run: its column, cell, seed, scores, standing flag, and links to its files."""
     head = ["column", "env", "noise", "seed", "return", "normalised", "stands still", "config id", "files"]
-    rows = []
+    from benchmark.report.tables import noise_label
+
+    rows, anchored = [], set()
     for r in runs.sort_values(["algo", "env", "noise", "seed"]).itertuples():
+        anchor = cell_anchor(r.algo, r.env, noise_label(r.noise))
+        row_id = "" if anchor in anchored else f' id="{anchor}"'
+        anchored.add(anchor)
         folder = run_dir(r.folder, r.run_id)
         videos = sorted(folder.glob("*.gif"))
         files = " ".join(filter(None, [_link(folder / "config.json", out, "config"),
@@ -94,7 +115,7 @@ def runs_table(runs: pd.DataFrame, out: Path) -> str:
         cells = [r.algo, r.env, r.noise, str(r.seed), f"{r.return_mean:.1f}", f"{r.normalized_return:.3f}",
                  "yes †" if standing else "no", r.config_id, files]
         marks = ['' if not (standing and i == 6) else ' class="standing"' for i in range(len(cells))]
-        rows.append("<tr>" + "".join(f"<td{mark}>{c if i == 8 else html.escape(str(c))}</td>"
+        rows.append(f"<tr{row_id}>" + "".join(f"<td{mark}>{c if i == 8 else html.escape(str(c))}</td>"
                                      for i, (mark, c) in enumerate(zip(marks, cells))) + "</tr>")
     return ("<table><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>" + "".join(rows) + "</table>")
 
