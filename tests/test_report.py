@@ -141,3 +141,9 @@ def test_state_tsne_figures(tmp_path):
     assert note is None
     assert {p.name for p in paths} == {"states_tsne_full_hopper.png", "states_tsne_full_hopper.pdf",
                                        "states_tsne_simplified_hopper.png", "states_tsne_simplified_hopper.pdf"}
+
+
+def test_a_committed_report_links_no_git_ignored_logs(tmp_path):
+    from benchmark.report.html import committed
+    assert committed(Path(__file__).parent.parent / "results" / "report")  # tracked: logs are ignored there
+    assert not committed(tmp_path)  # outside the repository: a local report links everything

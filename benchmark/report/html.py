@@ -7,6 +7,7 @@ import base64
 import html
 import os
 import re
+import subprocess
 from pathlib import Path
 
 import pandas as pd
@@ -45,8 +46,9 @@ def _cell_class(text: str) -> str:
     return ' class="missing"' if text.strip() == "—" else ""
 
 
-def markdown_to_html(markdown: str) -> str:
-    """The subset the report writes: headings, paragraphs, list items and pipe tables."""
+def markdown_to_html(markdown: str, anchors: frozenset[str] = frozenset()) -> str:
+    """The subset the report writes: headings, paragraphs, list items and pipe tables; a Table 1
+    cell whose runs are on the page (`anchors`) links to them."""
     out, table = [], []
 
     def flush_table():
@@ -57,8 +59,9 @@ def markdown_to_html(markdown: str) -> str:
 
             def cell(row, i, c):
                 text = _inline(c)
-                if cell_table and i >= 2 and c.strip() not in ("—", "") and "configs differ" not in c:
-                    text = f'<a href="#{cell_anchor(_plain(head[i]), row[0], row[1])}">{text}</a>'
+                anchor = cell_anchor(_plain(head[i]), row[0], row[1]) if cell_table and i >= 2 else None
+                if anchor in anchors and c.strip() not in ("—", ""):
+                    text = f'<a href="#{anchor}">{text}</a>'
                 return f"<td{_cell_class(c)}>{text}</td>"
             out.append("<table><tr>" + "".join(f"<th>{_inline(c)}</th>" for c in head) + "</tr>"
                        + "".join("<tr>" + "".join(cell(row, i, c) for i, c in enumerate(row)) + "</tr>"
@@ -95,7 +98,19 @@ def _link(target: Path, out: Path, text: str) -> str:
     return f'<a href="{html.escape(os.path.relpath(target, out))}">{text}</a>' if target.exists() else ""
 
 
-def runs_table(runs: pd.DataFrame, out: Path) -> str:
+def committed(out: Path) -> bool:
+    """Whether the report folder is tracked by git: then it links no git-ignored file (run logs),
+    which a fresh clone would not have."""
+    try:
+        proc = subprocess.run(["git", "check-ignore", "-q", str(out)], cwd=out.parent, capture_output=True, timeout=10)
+        inside = subprocess.run(["git", "rev-parse", "--is-inside-work-tree"], cwd=out.parent, capture_output=True,
+                                timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return inside.returncode == 0 and proc.returncode == 1
+
+
+def runs_table(runs: pd.DataFrame, out: Path, link_logs: bool = True) -> str:
     """A row per run: its column, cell, seed, scores, standing flag, and links to its files."""
     head = ["column", "env", "noise", "seed", "return", "normalised", "stands still", "config id", "files"]
     from benchmark.report.tables import noise_label
@@ -109,7 +124,7 @@ def runs_table(runs: pd.DataFrame, out: Path) -> str:
         videos = sorted(folder.glob("*.gif"))
         files = " ".join(filter(None, [_link(folder / "config.json", out, "config"),
                                        _link(folder / "metrics.csv", out, "curve"),
-                                       _link(folder / "log.txt", out, "log"),
+                                       _link(folder / "log.txt", out, "log") if link_logs else "",
                                        *(_link(v, out, "video") for v in videos)]))
         standing = str(getattr(r, "stands_still", False)).lower() == "true"
         cells = [r.algo, r.env, r.noise, str(r.seed), f"{r.return_mean:.1f}", f"{r.normalized_return:.3f}",
@@ -124,12 +139,14 @@ def index_html(out: Path, runs: pd.DataFrame, sources: str, machine: str) -> str
     sections = [f"<h1>dida-bench report</h1><p>Built by <code>bench report</code> from {html.escape(sources)}. "
                 f"{html.escape(machine)}. Cells: <span style='background:#fff3cd'>† stands still</span>, "
                 "<span style='background:#f8d7da'>configs differ (refused)</span>, — not run.</p>"]
+    from benchmark.report.tables import noise_label
+    anchors = frozenset(cell_anchor(a, e, noise_label(n)) for a, e, n in zip(runs.algo, runs.env, runs.noise))
     for name in ("table1.md", "stats.md", "costs.md"):
         if (out / name).exists():
-            sections.append(markdown_to_html((out / name).read_text()))
+            sections.append(markdown_to_html((out / name).read_text(), anchors))
     figures = sorted((out / "figures").glob("*.png"))
     if figures:
         sections.append("<h2>Figures</h2>" + "".join(_figure(f) for f in figures))
-    sections.append(f"<h2>Runs ({len(runs)})</h2>" + runs_table(runs, out))
+    sections.append(f"<h2>Runs ({len(runs)})</h2>" + runs_table(runs, out, link_logs=not committed(out)))
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>dida-bench report</title>"
             f"<style>{STYLE}</style></head><body>" + "\n".join(sections) + "</body></html>\n")
