@@ -40,9 +40,26 @@ class Algorithm:
 
 
 def env_settings(file: str, env: str) -> dict[str, Any]:
-    """One settings file's `default:` section with its `env:` section merged on top at every depth."""
+    """One settings file's `default:` section with its `env:` section merged on top at every depth
+    (the env's section may only change settings `default:` has, keeping their types)."""
     raw = yaml.safe_load((CONFIG_DIR / file).read_text())
-    return deep_merge(raw["default"], raw.get(env) or {})
+    section = raw.get(env) or {}
+    check_section(raw["default"], section, f"{file}, section {env}")
+    return deep_merge(raw["default"], section)
+
+
+def check_section(default: dict[str, Any], section: dict[str, Any], where: str) -> None:
+    """A per-env section names only settings of `default:` and gives each a value of its type (an
+    integer where a float is expected is fine): a typo fails when the spec is made, not in a run."""
+    for key, value in section.items():
+        if key not in default:
+            raise ValueError(f"{where}: unknown setting {key!r}; valid: {', '.join(sorted(default))}")
+        expected = default[key]
+        if isinstance(expected, dict) and isinstance(value, dict):
+            check_section(expected, value, f"{where}.{key}")
+        elif expected is not None and value is not None and not isinstance(value, type(expected)) \
+                and not (isinstance(expected, float) and isinstance(value, int) and not isinstance(value, bool)):
+            raise ValueError(f"{where}: {key} is {value!r}; expected a {type(expected).__name__} like {expected!r}")
 
 
 def deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:

@@ -84,7 +84,10 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
     if steps is not None and steps < 1:
         raise UserError(f"--steps must be a positive number, got {steps}")
     dataset = dataset or default_dataset_id(task.name)
-    base = algorithm.config(task.name)
+    try:
+        base = algorithm.config(task.name)
+    except ValueError as e:  # a settings file that does not check (algorithms/base.py)
+        raise UserError(f"{algorithm.name}: {e}") from None
     config = apply_overrides(base, overrides or {}, algorithm.name)
     if "ppo" in config:
         try:

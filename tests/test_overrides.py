@@ -91,3 +91,18 @@ def test_learner_settings_are_checked_when_the_spec_is_made():
         check_learner_settings({"n_epoch": 5})
     with pytest.raises(UserError, match="gail on hopper: unknown learning_rate_schedule 'cosine'"):
         make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
+
+
+def test_a_per_env_section_may_only_change_existing_settings_keeping_their_types(tmp_path, monkeypatch):
+    import algorithms.base as base
+
+    monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
+    (tmp_path / "x.yaml").write_text("default: {lr: 0.1, sac: {gamma: 0.99, hidden: [64]}}\n"
+                                     "hopper: {lr: 1, sac: {gamma: 0.9}}\n"  # an int for a float: fine
+                                     "swimmer: {sac: {gama: 0.9}}\n"
+                                     "walker2d: {sac: {hidden: 64}}\n")
+    assert base.env_settings("x.yaml", "hopper") == {"lr": 1, "sac": {"gamma": 0.9, "hidden": [64]}}
+    with pytest.raises(ValueError, match=r"x.yaml, section swimmer.sac: unknown setting 'gama'; valid: gamma, hidden"):
+        base.env_settings("x.yaml", "swimmer")
+    with pytest.raises(ValueError, match=r"section walker2d.sac: hidden is 64; expected a list like \[64\]"):
+        base.env_settings("x.yaml", "walker2d")
