@@ -202,19 +202,19 @@ def cmd_run(args) -> int:
         grid = make_grid(args.algo, args.env, args.noise, 3 if args.seeds is None else args.seeds)
     out = args.out or results_root() / f"{args.suite or 'sweep'}-{args.preset}"
     from benchmark.overrides import check_label, parse_overrides
+    from benchmark.sweep import check_datasets, check_writable
+    overrides, label = parse_overrides(args.overrides), check_label(args.label)
+    if not args.dry_run:
+        check_writable(out.resolve())
     dataset = args.dataset or (suite.dataset if args.suite else None)
-    if args.download:
+    if args.download:  # after the cheap checks: the only side effect before the sweep
         if dataset is None:
             raise UserError("--download needs --dataset (a remote Minari dataset id)")
         from datasets.store import download
         download(dataset)
     if dataset is not None and Path(dataset).expanduser().exists():
         dataset = str(Path(dataset).expanduser().resolve())  # workers may run elsewhere
-    specs = grid_specs(grid, args.preset, args.steps, parse_overrides(args.overrides), check_label(args.label),
-                       dataset)
-    from benchmark.sweep import check_datasets, check_writable
-    if not args.dry_run:
-        check_writable(out.resolve())
+    specs = grid_specs(grid, args.preset, args.steps, overrides, label, dataset)
     check_datasets(specs)
     if args.dry_run:
         from benchmark.sweep import dry_run
