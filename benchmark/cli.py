@@ -53,12 +53,8 @@ def cmd_list(args) -> int:
     return 0
 
 
-def check_seed(seed: int) -> None:
-    if seed < 0:
-        raise UserError(f"--seed must be >= 0, got {seed}")
-
-
 def cmd_expert(args) -> int:
+    from benchmark.commands import check_seed
     check_seed(args.seed)
     if args.steps is not None and args.steps < 1:
         raise UserError(f"--steps must be a positive number, got {args.steps}")
@@ -78,6 +74,7 @@ def cmd_expert(args) -> int:
 
 
 def cmd_data(args) -> int:
+    from benchmark.commands import check_seed
     from benchmark.paths import check_outside_store, writable_folder
     from datasets.paths import data_root
     from datasets.prepare import noisy_demonstrations

@@ -80,6 +80,11 @@ def add_commands(sub) -> None:
     rp.add_argument("--no-state-tsne", action="store_true", help="skip the state t-SNE figures (slowest)")
 
 
+def check_seed(seed: int) -> None:
+    if seed < 0:
+        raise UserError(f"--seed must be >= 0, got {seed}")
+
+
 def cmd_report(args) -> int:
     import sys
 
@@ -253,8 +258,7 @@ def cmd_render(args) -> int:
     from datasets.tasks import get_task
 
     task, noise = get_task(args.env), canonical_noise(args.noise)
-    if args.seed < 0:
-        raise UserError(f"--seed must be >= 0, got {args.seed}")
+    check_seed(args.seed)
     out = (args.out or results_root() / "render").resolve()
     check_writable(out)
     for path in render_noise(task, noise, out, args.seed):

@@ -12,12 +12,14 @@ in the same process, so the speed-up is one side-by-side number.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import platform
 import tempfile
 import time
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 import torch
@@ -65,13 +67,21 @@ def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+@contextlib.contextmanager
+def standalone_run_folder() -> Iterator[Path]:
+    """A throwaway folder for one timed run, timed as a run of its own: TPIL's per-process anchor
+    cache is emptied, so it collects its anchor as a standalone run does."""
+    random_episodes.cache_clear()
+    with tempfile.TemporaryDirectory() as folder:
+        yield Path(folder)
+
+
 def algorithm_steps_per_s(algo: str, env: str, steps: int) -> float:
     """Budget units (env steps, or updates for offline methods) per second of training."""
     spec = make_spec(algo, env, "none", 0, "smoke", steps=steps)
-    random_episodes.cache_clear()  # time a standalone run: TPIL collects its anchor every time
-    with tempfile.TemporaryDirectory() as folder:
+    with standalone_run_folder() as folder:
         seed_everything(0)
-        ctx = _TimingContext(spec, Path(folder))
+        ctx = _TimingContext(spec, folder)
         start = time.perf_counter()
         get_algorithm(algo).train(ctx)
         elapsed = time.perf_counter() - start
@@ -127,10 +137,9 @@ def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset
     if baseline:
         spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
                                                                         **PREVIOUS_SETTING["ppo"]}})
-    random_episodes.cache_clear()  # a standalone run: TPIL collects its anchor every time
-    with tempfile.TemporaryDirectory() as folder:
+    with standalone_run_folder() as folder:
         start = time.perf_counter()
-        result = run_one(spec, Path(folder),
+        result = run_one(spec, folder,
                          side_by_side_eval=PREVIOUS_SETTING["side_by_side_eval"] if baseline else True)
         elapsed = time.perf_counter() - start
     if result["status"] != "ok":

@@ -20,16 +20,17 @@ from datasets.tasks import Task
 SOFT_LIMIT_MARGIN = 0.1  # of a joint's range; the shipped Hopper expert goes up to 0.02 rad past its limits
 
 
-def _split(model, obs_dim: int) -> int:
-    """How many root coordinates the observation leaves out (Hopper 1, Swimmer 2)."""
-    return model.nq - (obs_dim - model.nv)
+def simulator_state(model, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos, qvel) of an observation: the root coordinates it leaves out (Hopper 1, Swimmer 2)
+    set to 0, then the positions it has, then the velocities."""
+    skip = model.nq - (len(state) - model.nv)
+    return np.concatenate([np.zeros(skip), state[:model.nq - skip]]), state[model.nq - skip:]
 
 
 def physical_problem(env, state: np.ndarray) -> str | None:
     """Why `state` is not a configuration of `env`'s model (None when it is one)."""
     model = env.unwrapped.model
-    skip = _split(model, len(state))
-    qpos = np.concatenate([np.zeros(skip), state[:model.nq - skip]])
+    qpos, _ = simulator_state(model, state)
     for j in range(model.njnt):
         if model.jnt_limited[j]:
             low, high = model.jnt_range[j]
@@ -47,21 +48,15 @@ def physical_problem(env, state: np.ndarray) -> str | None:
 
 
 def render_state(env, state: np.ndarray) -> np.ndarray:
-    model = env.unwrapped.model
-    skip = _split(model, len(state))
-    qpos = np.concatenate([np.zeros(skip), state[:model.nq - skip]])
-    env.unwrapped.set_state(qpos, state[model.nq - skip:])
+    env.unwrapped.set_state(*simulator_state(env.unwrapped.model, state))
     return env.render()
 
 
-def noise_frames(task: Task, noise: str, seed: int = 0, count: int = 4, size: int = 160):
-    """`count` expert states spread over the first demonstration, each rendered clean and noisy:
-    (clean frames, noisy frames or None, noisy-state problems or None, the state indices)."""
+def noise_frames(task: Task, clean: np.ndarray, noisy: np.ndarray, count: int = 4, size: int = 160):
+    """`count` states spread over one episode (`clean` and `noisy`: its states, row for row), each
+    rendered clean and noisy: (clean frames, noisy frames or None, noisy-state problems or None,
+    the state indices)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-    from datasets.prepare import noisy_demonstrations
-
-    clean = noisy_demonstrations(task.name, "none", seed, 1).episodes[0].states
-    noisy = noisy_demonstrations(task.name, noise, seed, 1).episodes[0].states
     picks = np.linspace(0, len(clean) - 1, count + 2).astype(int)[1:-1]
     env = task.make_env(render_mode="rgb_array", width=size, height=size)
     env.reset(seed=0)
@@ -87,7 +82,10 @@ def render_noise(task: Task, noise: str, out: Path, seed: int = 0, per_class: in
     from benchmark.report.figures import _tsne, save
     from datasets.prepare import noisy_demonstrations
 
-    clean_frames, noisy_frames, problems, picks = noise_frames(task, noise, seed)
+    clean_demos = noisy_demonstrations(task.name, "none", seed)
+    noisy_demos = noisy_demonstrations(task.name, noise, seed)
+    first_clean, first_noisy = clean_demos.episodes[0].states, noisy_demos.episodes[0].states
+    clean_frames, noisy_frames, problems, picks = noise_frames(task, first_clean, first_noisy)
     n = len(picks)
     fig, axes = plt.subplots(2, n, figsize=(1.6 * n, 3.6), squeeze=False)
     for k in range(n):
@@ -105,13 +103,11 @@ def render_noise(task: Task, noise: str, out: Path, seed: int = 0, per_class: in
     fig.suptitle(f"{task.name}: expert states (top) and the same states under {noise} (seed {seed})", fontsize=8)
     paths = save(fig, out, f"noise_frames_{task.name}_{_slug(noise)}")
 
-    clean = noisy_demonstrations(task.name, "none", seed).transitions()["observations"]
-    noisy = noisy_demonstrations(task.name, noise, seed).transitions()["observations"]
+    clean = clean_demos.transitions()["observations"]
+    noisy = noisy_demos.transitions()["observations"]
     rng = np.random.default_rng(0)
     rows = rng.choice(len(clean), min(per_class, len(clean)), replace=False)
-    first_episode = noisy_demonstrations(task.name, "none", seed, 1).transitions()["observations"]
-    shown = np.minimum(picks, len(first_episode) - 1)  # the framed states are rows of episode 0
-    points = np.concatenate([clean[rows], noisy[rows], clean[shown], noisy[shown]])
+    points = np.concatenate([clean[rows], noisy[rows], first_clean[picks], first_noisy[picks]])
     xy = _tsne(points)
     m = len(rows)
     fig, ax = plt.subplots(figsize=(4.6, 3.6))

@@ -120,7 +120,7 @@ class RunContext:
         if not math.isfinite(self.final["return_mean"]):
             raise NonFiniteError("non-finite final return")
         if policy is not None:
-            probe = np.concatenate(self.demos.states())[:256]
+            probe = self.demos.episodes[0].states[:256]
             if np.array_equal(policy.act(probe), act(probe)):
                 policy.save(self.folder)
             else:

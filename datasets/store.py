@@ -121,9 +121,13 @@ def user_minari_root() -> Path:
 def download(source: str) -> None:
     """Fetch a remote Minari dataset with Minari's own download (into its own root), unless the
     source is already local: a folder, a file, or an id found locally."""
-    path = Path(source).expanduser()
-    if path.exists() or any((root / source / "data").is_dir() for root in (minari_root(), user_minari_root())):
+    if Path(source).expanduser().exists():
         return
+    try:
+        _resolve(source)  # an id found where a run would look for it
+        return
+    except UserError:
+        pass
     import minari
 
     try:

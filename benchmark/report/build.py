@@ -115,14 +115,14 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written += paths
         if note:
             notes.append(note)
-    readme = ["# Report", f"Built by `bench report` from: {', '.join(_shown(f) for f in folders)}.",
-              f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
-              f"{len(results.failed)} failed.", "", *[f"- {p.relative_to(out)}" for p in written],
-              "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
+    sources = ", ".join(_shown(f) for f in folders)
+    machine = (f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
+               f"{len(results.failed)} failed")
+    readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.", "",
+              *[f"- {p.relative_to(out)}" for p in written], "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
     write_text(out / "README.md", "\n".join(readme) + "\n")
     written.append(out / "README.md")
     from benchmark.report.html import index_html
-    machine = f"Machine: {platform.machine()}, {platform.system()}; {len(results.runs)} ok runs, {len(results.failed)} failed"
-    write_text(out / "index.html", index_html(out, results.runs, ", ".join(_shown(f) for f in folders), machine))
+    write_text(out / "index.html", index_html(out, results.runs, sources, machine))
     written.append(out / "index.html")
     return written, notes

@@ -113,8 +113,9 @@ def committed(out: Path) -> bool:
 def runs_table(runs: pd.DataFrame, out: Path, link_logs: bool = True) -> str:
     """A row per run: its column, cell, seed, scores, standing flag, and links to its files."""
     head = ["column", "env", "noise", "seed", "return", "normalised", "stands still", "config id", "files"]
-    from benchmark.report.tables import noise_label
+    from benchmark.report.tables import noise_label, standing_flags
 
+    runs = runs.assign(stands_still=standing_flags(runs))
     rows, anchored = [], set()
     for r in runs.sort_values(["algo", "env", "noise", "seed"]).itertuples():
         anchor = cell_anchor(r.algo, r.env, noise_label(r.noise))
@@ -126,7 +127,7 @@ def runs_table(runs: pd.DataFrame, out: Path, link_logs: bool = True) -> str:
                                        _link(folder / "metrics.csv", out, "curve"),
                                        _link(folder / "log.txt", out, "log") if link_logs else "",
                                        *(_link(v, out, "video") for v in videos)]))
-        standing = str(getattr(r, "stands_still", False)).lower() == "true"
+        standing = bool(r.stands_still)
         cells = [r.algo, r.env, r.noise, str(r.seed), f"{r.return_mean:.1f}", f"{r.normalized_return:.3f}",
                  "yes †" if standing else "no", r.config_id, files]
         marks = ['' if not (standing and i == 6) else ' class="standing"' for i in range(len(cells))]

@@ -74,9 +74,9 @@ def paper_normalized(env: str, paper_return: float) -> float:
     """A paper return normalised with the paper's expert (and our random policy: the paper gives
     none), so that it compares with our normalised scores, whose expert is ours."""
     task = tasks()[env]
-    if pd.isna(paper_return) or task.paper_expert_return is None or task.random_return is None:
+    if pd.isna(paper_return) or task.paper_expert_return is None:
         return float("nan")
-    return (paper_return - task.random_return) / (task.paper_expert_return - task.random_return)
+    return task.normalize(paper_return, task.paper_expert_return)
 
 
 def coverage(table: pd.DataFrame) -> tuple[int, int, dict[str, tuple[int, int]]]:
