@@ -40,13 +40,14 @@ from algorithms.base import Algorithm
 from algorithms.context import RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor, interpolate_gradient_penalty,
                                          sample_rows)
+from algorithms.core.fast_sb3 import FastPPO
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 
 
-class RegularisedPPO(PPO):
-    """SB3 PPO whose update is followed by steps on an extra policy loss; PPO itself untouched."""
+class RegularisedPPO(FastPPO):
+    """The shared PPO whose update is followed by steps on an extra policy loss; PPO itself untouched."""
 
     after_update: Callable[[PPO], None] | None = None
 

@@ -27,6 +27,7 @@ import yaml
 
 from algorithms import get_algorithm
 from algorithms.base import env_settings
+from algorithms.core.fast_sb3 import stock_sb3
 from benchmark.presets import get_preset
 from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
@@ -124,7 +125,8 @@ def machine() -> str:
 
 
 # The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain
-# Adam, episodes evaluated one after another at batch size 1): what `--baseline` times.
+# Adam, episodes evaluated one after another at batch size 1, SB3's own PPO update and
+# DummyVecEnv): what `--baseline` times.
 PREVIOUS_SETTING = {"ppo": {"n_envs": 1, "n_steps": 2048, "batch_size": 64, "learning_rate": 3.0e-4,
                             "adam_fused": False},  # n_envs, n_steps, adam_fused changed; the rest pinned
                     "side_by_side_eval": False}
@@ -137,7 +139,7 @@ def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset
     if baseline:
         spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
                                                                         **PREVIOUS_SETTING["ppo"]}})
-    with standalone_run_folder() as folder:
+    with standalone_run_folder() as folder, (stock_sb3() if baseline else contextlib.nullcontext()):
         start = time.perf_counter()
         result = run_one(spec, folder,
                          side_by_side_eval=PREVIOUS_SETTING["side_by_side_eval"] if baseline else True)

@@ -17,9 +17,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure as configure_logger
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize
 
 from algorithms.context import RunContext
+from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv
 from algorithms.core.recorder import TransitionRecorder
 from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
@@ -75,8 +76,9 @@ def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
 
 
 def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None,
-             ppo_class: type[PPO] = PPO) -> PPO:
-    """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO)."""
+             ppo_class: type[PPO] = FastPPO) -> PPO:
+    """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO); its update is
+    `FastPPO`'s, SB3's numbers bit for bit (`algorithms/core/fast_sb3.py`)."""
     policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
                      "activation_fn": ACTIVATIONS[ppo_cfg["activation"]],
                      # fused Adam: the same update in one kernel per step instead of a loop over
@@ -88,7 +90,7 @@ def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | Non
 
 
 def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecNormalize]:
-    venv = DummyVecEnv([task.make_env for _ in range(n_envs)])
+    venv = ListDummyVecEnv([task.make_env for _ in range(n_envs)])
     venv.seed(seed)
     recorder = TransitionRecorder(venv)
     return recorder, VecNormalize(recorder, norm_obs=True, norm_reward=False, clip_obs=10.0)
@@ -170,7 +172,7 @@ class RewardLearningCallback(BaseCallback):
             self.logger.record(f"reward_model/{key}", value)
 
 
-def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_class: type[PPO] = PPO,
+def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_class: type[PPO] = FastPPO,
                             warm_start: Callable[[PPO, VecNormalize], None] | None = None) -> None:
     """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way.
 

@@ -1,0 +1,168 @@
+"""SB3's PPO update and DummyVecEnv with their Python overhead removed, bit for bit the same numbers.
+
+Why: on Hopper PPO's update was over half of a GAIL run (issue 14): 10 epochs of minibatches of
+64 are 320 small steps per 2,048-step rollout, and most of each step was Python around tiny
+tensors, not arithmetic: a `torch.distributions.Normal` built and argument-checked per
+minibatch, six numpy -> tensor copies per minibatch, `policy.parameters()` walked three times
+per step (zero_grad, clip, step), five `.item()` calls for the logs. `FastPPO.train` does the
+same operations in the same order on the same random permutation, so the parameters after each
+update are identical to SB3's (tests/test_fast_ppo.py checks them with `torch.equal` over whole
+runs); it only moves the overhead out of the inner loop. Only what this project's learner uses is
+supported (a Box action space, a diagonal Gaussian without gSDE, no value clipping, no
+target_kl); anything else falls back to SB3's own `train`.
+
+`ListDummyVecEnv` is SB3's DummyVecEnv without the `deepcopy` of every step's info dicts (~5% of
+a run): each env step returns fresh dicts, so a shallow copy of the list hands out the same values.
+
+`stock_sb3()` switches both back to SB3's own code: what `bench perf --whole-run --baseline` times
+as the implementation before issue 14, and what the bit-for-bit tests compare against.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+from typing import ClassVar, Iterator
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.utils import explained_variance
+from stable_baselines3.common.vec_env import DummyVecEnv
+from torch import nn
+
+BUFFER_FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "returns")
+LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
+
+
+def mlp_forward(net: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """`net(x)` for a Sequential of Linear layers and activations, without the module-call overhead."""
+    for layer in net:
+        x = F.linear(x, layer.weight, layer.bias) if isinstance(layer, nn.Linear) else layer(x)
+    return x
+
+
+class FastPPO(PPO):
+    """PPO whose `train` is SB3's, minus the per-minibatch Python overhead (module docstring)."""
+
+    enabled: ClassVar[bool] = True
+
+    def _fast_path_applies(self) -> bool:
+        policy = self.policy
+        return (self.enabled and isinstance(self.action_space, spaces.Box) and not self.use_sde and self.clip_range_vf is None
+                and self.target_kl is None and isinstance(policy.action_dist, DiagGaussianDistribution)
+                and policy.share_features_extractor and isinstance(policy.features_extractor.flatten, nn.Flatten))
+
+    def _flattened_buffer(self) -> dict[str, torch.Tensor]:
+        """The rollout as (n_steps * n_envs, ...) tensors, flattened exactly as `RolloutBuffer.get`
+        does (in place, env-major), so code that reads the buffer after the update sees SB3's layout."""
+        buffer = self.rollout_buffer
+        if not buffer.generator_ready:
+            for name in BUFFER_FIELDS:
+                buffer.__dict__[name] = buffer.swap_and_flatten(buffer.__dict__[name])
+            buffer.generator_ready = True
+        tensors = {name: torch.as_tensor(buffer.__dict__[name]) for name in BUFFER_FIELDS}
+        for name in ("values", "log_probs", "advantages", "returns"):
+            tensors[name] = tensors[name].flatten()
+        return tensors
+
+    def train(self) -> None:
+        if not self._fast_path_applies():
+            return super().train()
+        policy = self.policy
+        policy.set_training_mode(True)
+        self._update_learning_rate(policy.optimizer)
+        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        params = [p for group in policy.optimizer.param_groups for p in group["params"]]
+        clipped_params = list(policy.parameters())
+        extractor = policy.mlp_extractor
+        data = self._flattened_buffer()
+        size = len(data["advantages"])
+        logs: dict[str, list[torch.Tensor]] = {"pg": [], "clip": [], "value": [], "entropy": [], "kl": []}
+
+        for _ in range(self.n_epochs):
+            del logs["kl"][:]
+            indices = torch.from_numpy(np.random.permutation(size))  # the permutation RolloutBuffer.get draws
+            for start in range(0, size, self.batch_size):
+                batch = indices[start:start + self.batch_size]
+                obs, actions = data["observations"][batch], data["actions"][batch]
+                old_log_prob, advantages = data["log_probs"][batch], data["advantages"][batch]
+                features = obs.float().flatten(1)  # preprocess_obs (Box: a float cast), FlattenExtractor
+                latent_pi = mlp_forward(extractor.policy_net, features)
+                latent_vf = mlp_forward(extractor.value_net, features)
+                mean_actions = F.linear(latent_pi, policy.action_net.weight, policy.action_net.bias)
+                action_std = torch.ones_like(mean_actions) * policy.log_std.exp()  # DiagGaussian
+                log_prob = (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log()
+                            - LOG_SQRT_2PI).sum(dim=1)  # Normal.log_prob, summed over action dims
+                entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
+                values = F.linear(latent_vf, policy.value_net.weight, policy.value_net.bias).flatten()
+                if self.normalize_advantage and len(advantages) > 1:
+                    advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+                ratio = torch.exp(log_prob - old_log_prob)
+                policy_loss_1 = advantages * ratio
+                policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
+                policy_loss = -torch.min(policy_loss_1, policy_loss_2).mean()
+                value_loss = F.mse_loss(data["returns"][batch], values)
+                entropy_loss = -torch.mean(entropy)
+                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+                with torch.no_grad():
+                    log_ratio = log_prob - old_log_prob
+                    logs["kl"].append(torch.mean((torch.exp(log_ratio) - 1) - log_ratio))
+                    logs["clip"].append(torch.mean((torch.abs(ratio - 1) > clip_range).float()))
+                    logs["pg"].append(policy_loss.detach())
+                    logs["value"].append(value_loss.detach())
+                    logs["entropy"].append(entropy_loss.detach())
+                for p in params:  # optimizer.zero_grad(set_to_none=True)
+                    p.grad = None
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(clipped_params, self.max_grad_norm)
+                policy.optimizer.step()
+            self._n_updates += 1
+
+        def mean(name: str) -> float:  # SB3 averages the per-minibatch float32 values as Python floats
+            return float(np.mean(torch.stack(logs[name]).numpy()))
+
+        buffer = self.rollout_buffer
+        self.logger.record("train/entropy_loss", mean("entropy"))
+        self.logger.record("train/policy_gradient_loss", mean("pg"))
+        self.logger.record("train/value_loss", mean("value"))
+        self.logger.record("train/approx_kl", mean("kl"))
+        self.logger.record("train/clip_fraction", mean("clip"))
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/explained_variance",
+                           explained_variance(buffer.values.flatten(), buffer.returns.flatten()))
+        self.logger.record("train/std", torch.exp(policy.log_std).mean().item())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/clip_range", clip_range)
+
+
+class ListDummyVecEnv(DummyVecEnv):
+    """DummyVecEnv whose step hands out the step's info dicts without deep-copying them."""
+
+    enabled: ClassVar[bool] = True
+
+    def step_wait(self):
+        if not self.enabled:
+            return super().step_wait()
+        for i, env in enumerate(self.envs):  # DummyVecEnv.step_wait, line for line
+            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = env.step(self.actions[i])
+            self.buf_dones[i] = terminated or truncated
+            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                self.buf_infos[i]["terminal_observation"] = obs
+                obs, self.reset_infos[i] = env.reset()
+            self._save_obs(i, obs)
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
+
+
+@contextlib.contextmanager
+def stock_sb3() -> Iterator[None]:
+    """Run SB3's own PPO.train and DummyVecEnv.step_wait inside this block (same numbers, slower)."""
+    saved = FastPPO.enabled, ListDummyVecEnv.enabled
+    FastPPO.enabled = ListDummyVecEnv.enabled = False
+    try:
+        yield
+    finally:
+        FastPPO.enabled, ListDummyVecEnv.enabled = saved
