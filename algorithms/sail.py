@@ -27,6 +27,7 @@ Where this follows the original and where it deviates, and why (the public code 
 """
 from __future__ import annotations
 
+import itertools
 from typing import Callable
 
 import numpy as np
@@ -44,6 +45,7 @@ from algorithms.core.fast_sb3 import FastPPO
 from algorithms.core.loop import train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
+from datasets import rollout
 
 
 class RegularisedPPO(FastPPO):
@@ -226,14 +228,12 @@ def random_transitions(task, steps: int, seed: int) -> dict[str, np.ndarray]:
     """Uniform random actions in the clean env: the first data for the inverse dynamics model."""
     env = task.make_env()
     env.action_space.seed(seed)
-    obs, _ = env.reset(seed=seed)
     rows: dict[str, list] = {"observations": [], "actions": [], "next_observations": []}
-    for _ in range(steps):
-        action = env.action_space.sample()
-        next_obs, _, terminated, truncated, _ = env.step(action)
-        for key, value in (("observations", obs), ("actions", action), ("next_observations", next_obs)):
+    resets = itertools.chain([seed], itertools.repeat(None))  # seeded once, then the env's generator
+    for step in itertools.islice(rollout.steps(env, rollout.random_actions(env), resets), steps):
+        for key, value in (("observations", step.obs), ("actions", step.action),
+                           ("next_observations", step.next_obs)):
             rows[key].append(value)
-        obs = env.reset()[0] if terminated or truncated else next_obs
     return {k: np.asarray(v, dtype=np.float32) for k, v in rows.items()}
 
 

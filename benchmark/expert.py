@@ -20,7 +20,8 @@ from algorithms.mlp import ACTIVATIONS
 from benchmark.evaluation import evaluate
 from benchmark.paths import CONFIG_DIR
 from datasets.atomic import publish_dir, staging_dir, write_json
-from datasets.demos import Demonstrations, Episode
+from datasets import rollout
+from datasets.demos import Demonstrations
 from datasets.errors import UserError, unknown
 from datasets.paths import data_root
 from datasets.store import COLLECT_SEED, DEMO_EPISODES, default_dataset_id
@@ -151,21 +152,7 @@ def load_expert(env: str) -> ExpertPolicy:
 def collect(env: str, episodes: int = DEMO_EPISODES, seed: int = COLLECT_SEED) -> Demonstrations:
     """Roll out the stored expert deterministically for `episodes` clean episodes."""
     task, expert = get_task(env), load_expert(env)
-    gym_env = task.make_env()
-    out = []
-    for i in range(episodes):
-        obs, _ = gym_env.reset(seed=seed + i)
-        states, actions, rewards = [obs], [], []
-        while True:
-            action = expert.act(obs)
-            obs, reward, terminated, truncated, _ = gym_env.step(action)
-            states.append(obs)
-            actions.append(action)
-            rewards.append(reward)
-            if terminated or truncated:
-                break
-        out.append(Episode(np.asarray(states), np.asarray(actions), np.asarray(rewards),
-                           bool(terminated), bool(truncated)))
+    out = list(rollout.episodes(task.make_env(), expert.act, range(seed, seed + episodes)))
     returns = [ep.true_return for ep in out]
     meta = {"env": env, "source": default_dataset_id(env), "episodes": episodes,
             "reset_seeds": [seed, seed + episodes - 1], "expert_return": expert.return_mean,

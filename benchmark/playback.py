@@ -2,6 +2,7 @@
 own protocol (same start states, deterministic, clean env, true reward) and renders an episode."""
 from __future__ import annotations
 
+import itertools
 import json
 import os
 from pathlib import Path
@@ -12,6 +13,7 @@ import numpy as np
 from algorithms.policy_io import PolicySnapshot
 from benchmark.evaluation import evaluate
 from benchmark.runner import FINAL_EVAL_SEED
+from datasets import rollout
 from datasets.errors import UserError
 from datasets.tasks import get_task
 
@@ -47,16 +49,16 @@ def write_video(run_dir: Path, out: Path, max_steps: int | None = None, size: in
     task = get_task(spec["env"])
     try:
         env = task.make_env(render_mode="rgb_array", width=size, height=size)
-        obs, _ = env.reset(seed=FINAL_EVAL_SEED + 1000 * spec["seed"])
-        frames = [env.render()]
+        env.reset(seed=FINAL_EVAL_SEED + 1000 * spec["seed"])
+        env.render()
     except Exception as e:  # no GL library: say which package provides it
         raise UserError(f"offscreen rendering failed ({type(e).__name__}); install libegl1 and libgl1-mesa-dri "
                         "(Debian/Ubuntu) or set MUJOCO_GL=osmesa with libosmesa6") from None
-    for _ in range(max_steps or task.max_episode_steps):
-        obs, _, terminated, truncated, _ = env.step(policy.act(obs[None])[0])
+    frames = []
+    episode = rollout.steps(env, lambda obs: policy.act(obs[None])[0], [FINAL_EVAL_SEED + 1000 * spec["seed"]],
+                            on_reset=lambda obs: frames.append(env.render()))
+    for _ in itertools.islice(episode, max_steps or task.max_episode_steps):
         frames.append(env.render())
-        if terminated or truncated:
-            break
     env.close()
     images = [Image.fromarray(np.asarray(f)) for f in frames[::2]]  # every 2nd frame keeps files small
     fps = env.metadata.get("render_fps", 125) / 2

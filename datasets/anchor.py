@@ -7,11 +7,14 @@ env passed through the very same noise operator as the expert data.
 """
 from __future__ import annotations
 
+import itertools
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
 
-from datasets.demos import Demonstrations, Episode
+from datasets import rollout
+from datasets.demos import Demonstrations
 from datasets.noise import draw_noise
 from datasets.tasks import get_task
 
@@ -43,24 +46,15 @@ def random_episodes(env: str, seed: int, n_transitions: int) -> Demonstrations:
     """Clean random-policy episodes with at least `n_transitions` steps. Cached per process: a
     sweep worker runs TPIL under many noises with the same (env, seed), and the rollouts (about
     17 s for 50k Hopper steps) do not depend on the noise. Treat the result as read-only."""
-    task = get_task(env)
-    gym_env = task.make_env()
+    gym_env = get_task(env).make_env()
     gym_env.action_space.seed(seed)
-    episodes, total, i = [], 0, 0
-    while total < n_transitions:
-        obs, _ = gym_env.reset(seed=seed * 100_003 + i)
-        states, actions = [obs], []
-        done = False
-        while not done:
-            action = gym_env.action_space.sample()
-            obs, _, terminated, truncated, _ = gym_env.step(action)
-            states.append(obs)
-            actions.append(action)
-            done = terminated or truncated
-        episodes.append(Episode(np.asarray(states), np.asarray(actions), np.zeros(len(actions)),
-                                bool(terminated), bool(truncated)))
-        total += len(actions)
-        i += 1
+    episodes, total = [], 0
+    for episode in rollout.episodes(gym_env, rollout.random_actions(gym_env),
+                                    (seed * 100_003 + i for i in itertools.count())):
+        episodes.append(replace(episode, rewards=np.zeros(len(episode))))  # rewards are not kept
+        total += len(episode)
+        if total >= n_transitions:
+            break
     return Demonstrations(tuple(episodes), {"env": env})
 
 
