@@ -16,7 +16,6 @@ import numpy as np
 import torch
 import yaml
 
-from algorithms.mlp import ACTIVATIONS
 from benchmark.evaluation import evaluate
 from benchmark.paths import CONFIG_DIR
 from datasets.atomic import publish_dir, staging_dir, write_json
@@ -43,15 +42,12 @@ def expert_dir(env: str) -> Path:
     return data_root() / "experts" / env
 
 
-def _policy_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
-    kwargs: dict[str, Any] = {
-        "net_arch": dict(pi=list(settings["net_arch"]), vf=list(settings["net_arch"])),
-        "activation_fn": ACTIVATIONS[settings.get("activation", "tanh")],
-    }
-    if "log_std_init" in settings:
-        kwargs["log_std_init"] = settings["log_std_init"]
-        kwargs["ortho_init"] = False
-    return kwargs
+def learner_settings(settings: dict[str, Any]) -> dict[str, Any]:
+    """An expert's settings (`expert_ppo.yaml`) as the shared PPO factory reads them: one net_arch
+    for policy and value, and SB3's own Adam eps (1e-5), which the shipped experts were trained with."""
+    cfg = {k: v for k, v in settings.items() if k not in ("steps", "net_arch")}
+    return {**cfg, "policy_hidden": settings["net_arch"], "value_hidden": settings["net_arch"],
+            "activation": settings.get("activation", "tanh"), "adam_eps": 1e-5}
 
 
 @dataclass
@@ -85,9 +81,10 @@ def random_return(task: Task, episodes: int = EVAL_EPISODES, seed: int = 0) -> d
 def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bool = True,
                  eval_episodes: int = EVAL_EPISODES, force: bool = False) -> Path:
     """Train, evaluate and store an expert for `env`; returns its folder."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecNormalize
+
+    from algorithms.core.fast_sb3 import ListDummyVecEnv
+    from algorithms.core.loop import make_ppo
 
     task = get_task(env)
     settings = expert_settings(env)
@@ -100,13 +97,10 @@ def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bo
         raise UserError(f"an expert for {env!r} already exists at {final}; pass --force to replace it")
 
     torch.set_num_threads(1)
-    vec = make_vec_env(lambda: task.make_env(), n_envs=settings["n_envs"], seed=seed)
+    vec = ListDummyVecEnv([task.make_env for _ in range(settings["n_envs"])])
+    vec.seed(seed)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=settings["normalize_reward"], clip_obs=OBS_CLIP)
-    ppo_keys = ("n_steps", "batch_size", "n_epochs", "learning_rate", "gamma", "gae_lambda",
-                "clip_range", "ent_coef", "vf_coef", "max_grad_norm")
-    model = PPO("MlpPolicy", vec, seed=seed, device="cpu", verbose=0,
-                policy_kwargs=_policy_kwargs(settings),
-                **{k: settings[k] for k in ppo_keys if k in settings})
+    model = make_ppo(vec, learner_settings(settings), seed)
     start = time.time()
     model.learn(total_timesteps=int(settings["steps"]), progress_bar=progress)
     train_s = time.time() - start
@@ -130,12 +124,14 @@ def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bo
 def _load_from(folder: Path) -> ExpertPolicy:
     from stable_baselines3.common.policies import ActorCriticPolicy
 
+    from algorithms.core.loop import policy_kwargs
+
     meta = json.loads((folder / "expert.json").read_text())
     task = get_task(meta["env"])
     env = task.make_env()
     state = torch.load(folder / "policy.pt", weights_only=True, map_location="cpu")
     policy = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 0.0,
-                               **_policy_kwargs(meta["settings"]))
+                               **policy_kwargs(learner_settings(meta["settings"])))
     policy.load_state_dict({k[len("policy."):]: v for k, v in state.items() if k.startswith("policy.")})
     policy.eval()
     return ExpertPolicy(policy, state["obs_mean"].numpy(), state["obs_var"].numpy(), meta)

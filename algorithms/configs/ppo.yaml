@@ -14,6 +14,8 @@
 # 0.76). SAIL: 0.57 (0.52 before). Faster settings that learned worse are recorded there
 # (minibatch 256: GAIL 0.60 and 0.07; with learning rate 1e-3: 0.88 mean; 5 epochs: 0.65). The
 # previous setting (1 x 2048, plain Adam) is what `bench perf --whole-run --baseline` times.
+# Adam's eps is PyTorch's 1e-8 (`adam_eps`, default in algorithms/core/loop.py), not SB3's 1e-5:
+# since the fused-Adam change the optimizer keywords replace SB3's default (docs/tuning.md).
 default:
   n_envs: 16
   n_steps: 128

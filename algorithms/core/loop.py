@@ -30,8 +30,8 @@ from datasets.errors import NonFiniteError
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
             "vf_coef", "max_grad_norm")
 LEARNING_RATE_SCHEDULES = ("constant", "linear")
-LEARNER_KEYS = (*PPO_KEYS, "n_envs", "learning_rate", "learning_rate_schedule", "adam_fused", "policy_hidden",
-                "value_hidden", "activation", "normalize_reward")
+LEARNER_KEYS = (*PPO_KEYS, "n_envs", "learning_rate", "learning_rate_schedule", "adam_fused", "adam_eps",
+                "log_std_init", "policy_hidden", "value_hidden", "activation", "normalize_reward")
 
 
 def check_learner_settings(ppo_cfg: dict[str, Any]) -> None:
@@ -75,16 +75,29 @@ def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
     return LinearSchedule(rate, 0.0, 1.0) if schedule == "linear" else rate
 
 
+def policy_kwargs(ppo_cfg: dict[str, Any]) -> dict[str, Any]:
+    """SB3's `policy_kwargs` for an actor-critic with the settings' networks and Adam."""
+    kwargs: dict[str, Any] = {
+        "net_arch": {"pi": list(ppo_cfg["policy_hidden"]), "vf": list(ppo_cfg["value_hidden"])},
+        "activation_fn": ACTIVATIONS[ppo_cfg["activation"]],
+        # fused Adam: the same update in one kernel per step instead of a loop over parameters
+        # (PPO's 320 small minibatch steps per rollout were overhead-bound). Passing any optimizer
+        # keyword replaces SB3's own default ({"eps": 1e-5}), so eps is PyTorch's 1e-8 unless the
+        # settings say otherwise: the shared learner has used 1e-8 since the fused-Adam change
+        # (docs/tuning.md), the experts SB3's 1e-5.
+        "optimizer_kwargs": {"fused": bool(ppo_cfg.get("adam_fused", False)),
+                             "eps": float(ppo_cfg.get("adam_eps", 1e-8))}}
+    if "log_std_init" in ppo_cfg:  # RL-Zoo's HalfCheetah expert: a fixed initial std, no orthogonal init
+        kwargs.update(log_std_init=ppo_cfg["log_std_init"], ortho_init=False)
+    return kwargs
+
+
 def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None,
              ppo_class: type[PPO] = FastPPO) -> PPO:
-    """SB3 PPO with the project's settings (also what `bench perf` times as bare PPO); its update is
-    `FastPPO`'s, SB3's numbers bit for bit (`algorithms/core/fast_sb3.py`)."""
-    policy_kwargs = {"net_arch": dict(pi=list(ppo_cfg["policy_hidden"]), vf=list(ppo_cfg["value_hidden"])),
-                     "activation_fn": ACTIVATIONS[ppo_cfg["activation"]],
-                     # fused Adam: the same update in one kernel per step instead of a loop over
-                     # parameters (PPO's 320 small minibatch steps per rollout were overhead-bound)
-                     "optimizer_kwargs": {"fused": bool(ppo_cfg.get("adam_fused", False))}}
-    return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs,
+    """SB3 PPO with the project's settings: the one factory for the methods' learner, `bench perf`'s
+    bare PPO and the experts. Its update is `FastPPO`'s, SB3's numbers bit for bit
+    (`algorithms/core/fast_sb3.py`)."""
+    return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs(ppo_cfg),
                      tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
                      **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
 
