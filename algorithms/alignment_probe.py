@@ -29,7 +29,6 @@ from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations
 from datasets.prepare import noisy_demonstrations
-from datasets.tasks import get_task
 
 QUICK_ROUNDS = 147  # rollouts of 2048 env steps in the `quick` preset: the lambda ramp's horizon
 
@@ -79,7 +78,7 @@ def ranking_auc(model: DomainAdversarialRewardModel, data: ProbeData) -> float:
 def make_model(env: str, data: ProbeData, seed: int, algo: str = "dida", overrides: dict | None = None
                ) -> DomainAdversarialRewardModel:
     cfg = {**ALGORITHMS[algo].config(env), **(overrides or {})}
-    return DomainAdversarialRewardModel(data.expert, data.anchor, cfg, get_task(env).embedding_dim, seed)
+    return DomainAdversarialRewardModel(data.expert, data.anchor, cfg, seed)
 
 
 def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,

@@ -24,6 +24,7 @@ class Algorithm:
     train: Callable[[RunContext], None]
     offline: bool  # budget in gradient updates (True) or env steps (False)
     config_file: str  # YAML in algorithms/configs: `default:` plus per-env overrides
+    settings: type  # the file's frozen dataclass (datasets/settings.py checks a resolved config against it)
     overrides: tuple[tuple[str, Any], ...] = ()  # variant settings on top of the file
     kind: str = "method"  # "method" (in `--algo all`), "variant" (an ablation) or "sanity" (not imitation)
 

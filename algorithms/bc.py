@@ -6,6 +6,8 @@ shuffle noise against an expert of 1814). Deterministic policy, MSE loss, standa
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 
@@ -14,6 +16,16 @@ from algorithms.context import RunContext
 from algorithms.core.adversarial import Standardizer
 from algorithms.mlp import mlp
 from algorithms.policy_io import from_mlp
+
+
+@dataclass(frozen=True)
+class BCSettings:
+    """`algorithms/configs/bc.yaml` (offline: no learner section)."""
+
+    hidden: tuple[int, ...]
+    learning_rate: float
+    batch_size: int
+    weight_decay: float
 
 
 def train(ctx: RunContext) -> None:
@@ -46,4 +58,4 @@ def train(ctx: RunContext) -> None:
 
 
 BC = Algorithm("bc", "behaviour cloning: MLP regression of actions on noisy demo states (offline)",
-               train, offline=True, config_file="bc.yaml")
+               train, offline=True, config_file="bc.yaml", settings=BCSettings)

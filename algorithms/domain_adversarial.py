@@ -9,7 +9,9 @@ from D_n's accuracy) and DAS (imitator rows drawn by D_n's confusion); TPIL uses
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 import torch
@@ -20,19 +22,54 @@ from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, 
                                          reward_from_logits)
 from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
                                     das_mix, domain_weight, noise_accuracy, reverse_gradient)
-from algorithms.core.loop import train_with_reward_model
+from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets.anchor import random_anchor, shuffle_anchor
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 
+InputScaling = Literal["global", "per_buffer", "fixed"]
+PAccTiming = Literal["before_update", "after_update"]
+AdversarialNoiseDisc = Literal["previous", "updated"]
+Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
+
+
+@dataclass(frozen=True)
+class DomainAdversarialSettings:
+    """`algorithms/configs/dida.yaml` and `tpil.yaml` (one reward model, two default sets)."""
+
+    embedding_dim: int  # z's size (10 Hopper, 7 Swimmer: the paper's table)
+    encoder_hidden: tuple[int, ...]
+    disc_hidden: tuple[int, ...]
+    learning_rate: float
+    batch_size: int  # N rows of each buffer per round
+    lambda0: float
+    noise_disc_updates: int
+    input_scaling: InputScaling
+    policy_updates_per_round: int
+    policy_minibatch_size: int | None
+    noise_disc_every: int
+    p_acc_timing: PAccTiming
+    adversarial_noise_disc: AdversarialNoiseDisc
+    sar: bool
+    sar_p: float
+    das: bool
+    fixed_alpha: float
+    alpha_clip: tuple[float, float]
+    confusion_clip: tuple[float, float]
+    anchor: Anchor
+    snapshot_rounds: tuple[int, ...]
+    ppo: LearnerSettings
+
+
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
-# set every one; docs/dida.md gives the chosen defaults and the figures behind them).
+# set every one; `alignment_probe.py` runs them; docs/dida.md gives the chosen defaults and the
+# figures behind them).
 LEGACY = {"input_scaling": "fixed", "policy_updates_per_round": 1, "policy_minibatch_size": None,
           "noise_disc_every": 1, "p_acc_timing": "after_update", "adversarial_noise_disc": "updated"}
-CHOICES = {"input_scaling": ("global", "per_buffer", "fixed"), "p_acc_timing": ("before_update", "after_update"),
-           "adversarial_noise_disc": ("previous", "updated")}
+CHOICES = {"input_scaling": get_args(InputScaling), "p_acc_timing": get_args(PAccTiming),
+           "adversarial_noise_disc": get_args(AdversarialNoiseDisc)}
 
 
 def setting(cfg: dict, key: str):
@@ -44,7 +81,7 @@ def setting(cfg: dict, key: str):
 
 class DomainAdversarialRewardModel:
     def __init__(self, expert: dict[str, np.ndarray], anchor: dict[str, np.ndarray], cfg: dict,
-                 embedding_dim: int, seed: int, snapshot_dir: Path | None = None):
+                 seed: int, snapshot_dir: Path | None = None):
         self.cfg = cfg
         self.expert = (as_tensor(expert["observations"]), as_tensor(expert["next_observations"]))
         self.anchor = (as_tensor(anchor["observations"]), as_tensor(anchor["next_observations"]))
@@ -59,6 +96,7 @@ class DomainAdversarialRewardModel:
         self.norm = (ScalarStandardizer(expert["observations"]) if self.scaling == "global"
                      else Standardizer(expert["observations"]))
         self.imitator_norm = RunningStandardizer(obs_dim) if self.scaling == "per_buffer" else self.norm
+        embedding_dim = cfg["embedding_dim"]
         self.encoder = mlp(obs_dim, cfg["encoder_hidden"], embedding_dim)
         self.policy_disc = Discriminator(2 * embedding_dim, cfg["disc_hidden"])
         self.noise_disc = Discriminator(embedding_dim, cfg["disc_hidden"])
@@ -235,6 +273,6 @@ def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.
 
 def train(ctx: RunContext) -> None:
     expert = ctx.demos.transitions()
-    model = DomainAdversarialRewardModel(expert, make_anchor(ctx, expert), ctx.config,
-                                         ctx.task.embedding_dim, ctx.seed, ctx.folder / "snapshots")
+    model = DomainAdversarialRewardModel(expert, make_anchor(ctx, expert), ctx.config, ctx.seed,
+                                         ctx.folder / "snapshots")
     train_with_reward_model(ctx, model)

@@ -4,6 +4,8 @@ expert, which is not the clean expert's (paper Proposition 4.1): it degrades as 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import torch
 
@@ -11,8 +13,20 @@ from algorithms.base import Algorithm
 from algorithms.context import RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
                                          interpolate_gradient_penalty, reward_from_logits, sample_rows)
-from algorithms.core.loop import train_with_reward_model
+from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
+
+
+@dataclass(frozen=True)
+class GailSettings:
+    """`algorithms/configs/gail.yaml`."""
+
+    hidden: tuple[int, ...]
+    learning_rate: float
+    updates_per_round: int
+    batch_size: int
+    gradient_penalty: float
+    ppo: LearnerSettings
 
 
 class GailRewardModel:
@@ -61,4 +75,4 @@ def train(ctx: RunContext) -> None:
 
 
 GAIL = Algorithm("gail", "GAIL: discriminator on (s, a), noisy expert vs imitator, PPO learner",
-                 train, offline=False, config_file="gail.yaml")
+                 train, offline=False, config_file="gail.yaml", settings=GailSettings)

@@ -76,6 +76,9 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Literal
+
 import numpy as np
 import ot
 from scipy.spatial.distance import cdist
@@ -84,7 +87,7 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 from algorithms.base import Algorithm
 from algorithms.context import RunContext
-from algorithms.core.loop import train_with_reward_model
+from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 
 
@@ -151,6 +154,36 @@ class RewardStandardiser:
 
     def push(self, raw: np.ndarray) -> None:
         self.recent = np.concatenate([self.recent, raw])[-self.size:]
+
+
+@dataclass(frozen=True)
+class SacSettings:
+    """The `sac:` section of gwil.yaml (`gwil-sac`, algorithms/gwil_sac.py)."""
+
+    hidden: tuple[int, ...]
+    activation: Literal["tanh", "relu"]
+    learning_rate: float
+    buffer_size: int
+    batch_size: int
+    tau: float
+    gamma: float
+    ent_coef: Literal["auto"] | float
+    learning_starts: int
+
+
+@dataclass(frozen=True)
+class GwilSettings:
+    """`algorithms/configs/gwil.yaml`."""
+
+    expert_episode: int
+    max_points: int
+    expert_points: int
+    action_weight: float
+    reward_reference: Literal["imitator", "demonstrations"]
+    reference_episodes: int
+    reward_buffer: int
+    sac: SacSettings
+    ppo: LearnerSettings
 
 
 class GwilRewardModel:
@@ -254,7 +287,7 @@ def train_sac(ctx: RunContext) -> None:
 GWIL_VARIANTS = [
     Algorithm("gwil", "GWIL: Gromov-Wasserstein coupling of each episode's state-action points with an "
               "expert trajectory, PPO learner",
-              train, offline=False, config_file="gwil.yaml"),
+              train, offline=False, config_file="gwil.yaml", settings=GwilSettings),
     Algorithm("gwil-sac", "GWIL with SB3 SAC as in the original (rewards set when an episode ends)",
-              train_sac, False, "gwil.yaml", kind="variant"),
+              train_sac, False, "gwil.yaml", GwilSettings, kind="variant"),
 ]

@@ -28,6 +28,7 @@ Where this follows the original and where it deviates, and why (the public code 
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -42,10 +43,33 @@ from algorithms.context import RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor, interpolate_gradient_penalty,
                                          sample_rows)
 from algorithms.core.fast_sb3 import FastPPO
-from algorithms.core.loop import train_with_reward_model
+from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets import rollout
+
+
+@dataclass(frozen=True)
+class SailSettings:
+    """`algorithms/configs/sail.yaml`."""
+
+    hidden: tuple[int, ...]
+    batch_size: int
+    model_learning_rate: float
+    vae_latent: int
+    vae_beta: float
+    vae_updates: int
+    inverse_pretrain_steps: int
+    inverse_pretrain_updates: int
+    inverse_updates_per_round: int
+    inverse_buffer: int
+    warm_start_updates: int
+    critic_learning_rate: float
+    critic_updates_per_round: int
+    gradient_penalty: float
+    regulariser_coef: float
+    regulariser_epochs: int
+    ppo: LearnerSettings
 
 
 class RegularisedPPO(FastPPO):
@@ -244,4 +268,4 @@ def train(ctx: RunContext) -> None:
 
 
 SAIL = Algorithm("sail", "SAIL: beta-VAE next state + inverse dynamics prior, Wasserstein state critic, "
-                 "regularised PPO", train, offline=False, config_file="sail.yaml")
+                 "regularised PPO", train, offline=False, config_file="sail.yaml", settings=SailSettings)

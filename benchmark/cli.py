@@ -182,10 +182,9 @@ COMMANDS = {"list": cmd_list, "expert": cmd_expert, "data": cmd_data, "reference
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from benchmark.commands import COMMANDS as MORE_COMMANDS
-    handler = {**COMMANDS, **MORE_COMMANDS}[args.command]
     try:
-        return handler(args)
+        from benchmark.commands import COMMANDS as MORE_COMMANDS  # loads the registries: may fail on an edited file
+        return {**COMMANDS, **MORE_COMMANDS}[args.command](args)
     except UserError as e:
         print(f"bench: error: {e}", file=sys.stderr)
         return 2

@@ -10,7 +10,7 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -23,6 +23,7 @@ from datasets import rollout
 from datasets.demos import Demonstrations
 from datasets.errors import UserError, unknown
 from datasets.paths import data_root
+from datasets.settings import check_settings
 from datasets.store import COLLECT_SEED, DEMO_EPISODES, default_dataset_id
 from datasets.tasks import Task, get_task
 from datasets.versions import git_commit, package_versions
@@ -31,10 +32,37 @@ OBS_CLIP = 10.0  # VecNormalize's default clip_obs, applied identically at infer
 EVAL_EPISODES = 100  # the paper's protocol for the expert's return
 
 
+@dataclass(frozen=True)
+class ExpertSettings:
+    """One env's section of `benchmark/configs/expert_ppo.yaml` (PPO keywords, plus the budget)."""
+
+    steps: int
+    n_envs: int
+    n_steps: int
+    batch_size: int
+    n_epochs: int
+    learning_rate: float
+    gamma: float
+    gae_lambda: float
+    clip_range: float
+    ent_coef: float
+    normalize_reward: bool  # VecNormalize's reward scaling
+    net_arch: tuple[int, ...]  # policy and value alike
+    activation: Literal["tanh", "relu"]
+    vf_coef: float = 0.5  # SB3's defaults where a section says nothing
+    max_grad_norm: float = 0.5
+    log_std_init: float | None = None
+
+
 def expert_settings(env: str) -> dict[str, Any]:
+    """The env's section as written (what expert.json records), checked against `ExpertSettings`."""
     table = yaml.safe_load((CONFIG_DIR / "expert_ppo.yaml").read_text())
     if env not in table:
         raise unknown("env for expert training", env, table)
+    try:
+        check_settings(ExpertSettings, table[env], f"expert_ppo.yaml, {env}")
+    except ValueError as e:
+        raise UserError(str(e)) from None
     return dict(table[env])
 
 

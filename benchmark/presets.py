@@ -7,7 +7,8 @@ from functools import lru_cache
 import yaml
 
 from benchmark.paths import CONFIG_DIR
-from datasets.errors import unknown
+from datasets.errors import UserError, unknown
+from datasets.settings import check_settings
 
 
 @dataclass(frozen=True)
@@ -34,7 +35,10 @@ class Preset:
 @lru_cache(maxsize=None)
 def presets() -> dict[str, Preset]:
     raw = yaml.safe_load((CONFIG_DIR / "presets.yaml").read_text())
-    return {name: Preset(name=name, **rec) for name, rec in raw.items()}
+    try:
+        return {name: check_settings(Preset, {"name": name, **rec}, f"presets.yaml, {name}") for name, rec in raw.items()}
+    except ValueError as e:  # an edited presets file: one line, not a traceback
+        raise UserError(str(e)) from None
 
 
 PRESETS = presets()

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from algorithms import get_algorithm
-from algorithms.core.loop import check_learner_settings
+from datasets.settings import check_settings
 from benchmark.overrides import Overrides, apply_overrides, flatten
 from benchmark.presets import get_preset
 from datasets.errors import UserError
@@ -89,11 +89,10 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
     except ValueError as e:  # a settings file that does not check (algorithms/base.py)
         raise UserError(f"{algorithm.name}: {e}") from None
     config = apply_overrides(base, overrides or {}, algorithm.name)
-    if "ppo" in config:
-        try:
-            check_learner_settings(config["ppo"])
-        except ValueError as e:
-            raise UserError(f"{algorithm.name} on {task.name}: {e}") from None
+    try:  # every key, type and choice of the resolved settings, before any run starts
+        check_settings(algorithm.settings, config, algorithm.config_file)
+    except ValueError as e:
+        raise UserError(f"{algorithm.name} on {task.name}: {e}") from None
     before = flatten(base)
     applied = {k: v for k, v in flatten(config).items() if k not in before or before[k] != v}
     total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)

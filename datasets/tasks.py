@@ -7,8 +7,9 @@ from functools import lru_cache
 import gymnasium as gym
 import yaml
 
-from datasets.errors import unknown
+from datasets.errors import UserError, unknown
 from datasets.paths import DATASETS_CONFIG_DIR
+from datasets.settings import check_settings
 
 
 @dataclass(frozen=True)
@@ -17,7 +18,6 @@ class Task:
     gym_id: str
     description: str
     max_episode_steps: int
-    embedding_dim: int
     paper_expert_return: float | None
     expert_return: float | None
     random_return: float | None
@@ -41,7 +41,10 @@ class Task:
 @lru_cache(maxsize=None)
 def tasks() -> dict[str, Task]:
     raw = yaml.safe_load((DATASETS_CONFIG_DIR / "tasks.yaml").read_text())
-    return {name: Task(name=name, **rec) for name, rec in raw.items()}
+    try:
+        return {name: check_settings(Task, {"name": name, **rec}, f"tasks.yaml, {name}") for name, rec in raw.items()}
+    except ValueError as e:  # an edited registry: one line, not a traceback
+        raise UserError(str(e)) from None
 
 
 def get_task(name: str) -> Task:

@@ -83,8 +83,9 @@ def test_the_labels_of_both_discriminators():
     imitator["next_observations"] = imitator["observations"] + 0.1
     cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "lambda0": 0.0,
            "encoder_hidden": [32], "disc_hidden": [32], "learning_rate": 3e-3,
-           "policy_updates_per_round": 1, "policy_minibatch_size": 256}  # one full-batch step, for time
-    model = DomainAdversarialRewardModel(expert, anchor, cfg, embedding_dim=4, seed=0)
+           "policy_updates_per_round": 1, "policy_minibatch_size": 256,  # one full-batch step, for time
+           "embedding_dim": 4}
+    model = DomainAdversarialRewardModel(expert, anchor, cfg, seed=0)
     for _ in range(60):
         stats_ = model.update(imitator, progress=0.0)
     with torch.no_grad():

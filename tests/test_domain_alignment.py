@@ -34,7 +34,7 @@ def test_clean_and_noisy_expert_embeddings_have_the_same_scale_at_round_1(seed):
     within 2x of each other after one round (the first runs: 5-8x)."""
     data = probe_data("hopper", "shuffle", seed, "expert")
     cfg = ALGORITHMS["dida"].config("hopper")
-    model = DomainAdversarialRewardModel(data.expert, data.anchor, cfg, 10, seed)
+    model = DomainAdversarialRewardModel(data.expert, data.anchor, cfg, seed)
     stats = model.update(clean_batch(data, cfg["batch_size"], seed), progress=0.0)
     with torch.no_grad():
         clean = model.embed(torch.as_tensor(data.heldout_expert["observations"], dtype=torch.float32), "imitator")
@@ -83,8 +83,8 @@ def toy_model(cfg_overrides, seed=0):
     imitator = {"observations": rng.normal(-3.0, 0.5, size=(600, 4)) @ np.diag([1, 3, 0.3, 1])}
     imitator["next_observations"] = imitator["observations"] + 0.1
     cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "encoder_hidden": [32],
-           "disc_hidden": [32], **cfg_overrides}
-    return DomainAdversarialRewardModel(expert, shuffle_anchor(expert, seed), cfg, 4, seed), imitator
+           "disc_hidden": [32], "embedding_dim": 4, **cfg_overrides}
+    return DomainAdversarialRewardModel(expert, shuffle_anchor(expert, seed), cfg, seed), imitator
 
 
 def adam_steps(opt):

@@ -85,11 +85,13 @@ def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
 
 
 def test_learner_settings_are_checked_when_the_spec_is_made():
-    from algorithms.core.loop import check_learner_settings
+    from algorithms.core.loop import LearnerSettings
+    from datasets.settings import check_settings
 
-    with pytest.raises(ValueError, match="unknown learner setting n_epoch; valid: activation"):
-        check_learner_settings({"n_epoch": 5})
-    with pytest.raises(UserError, match="gail on hopper: unknown learning_rate_schedule 'cosine'"):
+    with pytest.raises(ValueError, match="unknown setting n_epoch; valid: activation"):
+        check_settings(LearnerSettings, {"n_epoch": 5}, "ppo.yaml")
+    with pytest.raises(UserError, match="gail on hopper: gail.yaml: ppo: learning_rate_schedule is 'cosine'; "
+                                        "valid: constant, linear"):
         make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
 
 

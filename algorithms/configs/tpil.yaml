@@ -3,6 +3,7 @@
 # anchor-buffer-random (random-policy rollouts through the same noise operator). Other settings
 # as DIDA's, so the ablations change one thing at a time.
 default:
+  embedding_dim: 10  # z's size: 10 on Hopper (and Walker2d, HalfCheetah), 7 on Swimmer
   encoder_hidden: [128, 128]
   disc_hidden: [128, 128]
   learning_rate: 3.0e-4
@@ -31,4 +32,5 @@ default:
   anchor: random
   snapshot_rounds: [1, 10, 50, 150, 450]
 swimmer:
+  embedding_dim: 7
   noise_disc_updates: 7

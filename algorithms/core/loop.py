@@ -8,7 +8,8 @@ advantages recomputed; then PPO's own update on the relabelled buffer.
 """
 from __future__ import annotations
 
-from typing import Any, Callable
+from dataclasses import dataclass
+from typing import Any, Callable, Literal, get_args
 
 import numpy as np
 import torch
@@ -29,22 +30,33 @@ from datasets.errors import NonFiniteError
 
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
             "vf_coef", "max_grad_norm")
-LEARNING_RATE_SCHEDULES = ("constant", "linear")
-LEARNER_KEYS = (*PPO_KEYS, "n_envs", "learning_rate", "learning_rate_schedule", "adam_fused", "adam_eps",
-                "log_std_init", "policy_hidden", "value_hidden", "activation", "normalize_reward")
+
+LearningRateSchedule = Literal["constant", "linear"]
 
 
-def check_learner_settings(ppo_cfg: dict[str, Any]) -> None:
-    """The shared learner's settings as `make_ppo` reads them: an unknown key (a typo in a YAML
-    file) or an unknown schedule or activation fails here, when the spec is made, not in a run."""
-    unknown_keys = sorted(set(ppo_cfg) - set(LEARNER_KEYS))
-    if unknown_keys:
-        raise ValueError(f"unknown learner setting {', '.join(unknown_keys)}; valid: {', '.join(sorted(LEARNER_KEYS))}")
-    if ppo_cfg.get("learning_rate_schedule", "constant") not in LEARNING_RATE_SCHEDULES:
-        raise ValueError(f"unknown learning_rate_schedule {ppo_cfg['learning_rate_schedule']!r}; "
-                         f"valid: {', '.join(LEARNING_RATE_SCHEDULES)}")
-    if ppo_cfg.get("activation", "tanh") not in ACTIVATIONS:
-        raise ValueError(f"unknown activation {ppo_cfg['activation']!r}; valid: {', '.join(ACTIVATIONS)}")
+@dataclass(frozen=True)
+class LearnerSettings:
+    """`algorithms/configs/ppo.yaml`, with a method's own `ppo:` section merged on top."""
+
+    n_envs: int
+    n_steps: int
+    batch_size: int
+    n_epochs: int
+    learning_rate: float
+    gamma: float
+    gae_lambda: float
+    clip_range: float
+    ent_coef: float
+    vf_coef: float
+    max_grad_norm: float
+    policy_hidden: tuple[int, ...]
+    value_hidden: tuple[int, ...]
+    activation: Literal["tanh", "relu"]  # algorithms/mlp.py's ACTIVATIONS
+    normalize_reward: bool  # divide rewards by the running std of the discounted return
+    learning_rate_schedule: LearningRateSchedule = "constant"
+    adam_fused: bool = False
+    adam_eps: float = 1e-8  # see `policy_kwargs`
+    log_std_init: float | None = None  # set: no orthogonal init (RL-Zoo's HalfCheetah expert)
 
 
 class ReturnScaler:
@@ -69,8 +81,8 @@ class ReturnScaler:
 def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
     """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the budget's end."""
     schedule = ppo_cfg.get("learning_rate_schedule", "constant")
-    if schedule not in LEARNING_RATE_SCHEDULES:
-        raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {', '.join(LEARNING_RATE_SCHEDULES)}")
+    if schedule not in get_args(LearningRateSchedule):  # a caller that skipped the spec's check
+        raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {', '.join(get_args(LearningRateSchedule))}")
     rate = ppo_cfg["learning_rate"]
     return LinearSchedule(rate, 0.0, 1.0) if schedule == "linear" else rate
 
@@ -87,7 +99,7 @@ def policy_kwargs(ppo_cfg: dict[str, Any]) -> dict[str, Any]:
         # (docs/tuning.md), the experts SB3's 1e-5.
         "optimizer_kwargs": {"fused": bool(ppo_cfg.get("adam_fused", False)),
                              "eps": float(ppo_cfg.get("adam_eps", 1e-8))}}
-    if "log_std_init" in ppo_cfg:  # RL-Zoo's HalfCheetah expert: a fixed initial std, no orthogonal init
+    if ppo_cfg.get("log_std_init") is not None:  # RL-Zoo's HalfCheetah expert: a fixed initial std, no orthogonal init
         kwargs.update(log_std_init=ppo_cfg["log_std_init"], ortho_init=False)
     return kwargs
 

@@ -179,14 +179,17 @@ def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None
 
 
 def ablation_bars(results: Results, out: Path) -> tuple[list[Path], str | None]:
+    """One panel per `ablation-*` suite (its algorithms, in the suite's order), where the results
+    hold a variant of it: the suites are the one definition of which runs an ablation compares."""
     from algorithms import ALGORITHMS
+    from benchmark.suites import suites
 
     runs = results.runs
     variants = {a for a in runs.algo if a in ALGORITHMS and ALGORITHMS[a].kind == "variant"}
     if not variants:
         return [], "ablation bars: no ablation variant in the results"
-    groups = {"components": ["dida", "dida-no-sar", "dida-no-das"], "SAR p": ["dida-p1of3", "dida-p1of2", "dida"],
-              "anchor": ["tpil", "tpil-shuffle"]}
+    groups = {name.removeprefix("ablation-"): suite.algos for name, suite in suites().items()
+              if name.startswith("ablation-") and not isinstance(suite.algos, str)}
     panels = [(name, [a for a in algos if a in set(runs.algo)]) for name, algos in groups.items()]
     panels = [(n, a) for n, a in panels if len(a) > 1 and set(a) & variants]
     fig, axes = _grid(len(panels), cols=len(panels), height=2.0)

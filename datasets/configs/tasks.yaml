@@ -11,7 +11,6 @@ hopper:
   gym_id: Hopper-v5
   description: "one-legged hopper; terminates when it falls (paper env)"
   max_episode_steps: 1000
-  embedding_dim: 10
   paper_expert_return: 1813.6
   expert_return: 3393.7
   random_return: 16.67
@@ -23,7 +22,6 @@ swimmer:
   gym_id: Swimmer-v5
   description: "three-link swimmer in viscous fluid; never terminates (paper env)"
   max_episode_steps: 1000
-  embedding_dim: 7
   paper_expert_return: 122.8
   expert_return: 316.1
   random_return: 0.8
@@ -35,7 +33,6 @@ walker2d:
   gym_id: Walker2d-v5
   description: "two-legged planar walker; terminates when it falls (beyond the paper)"
   max_episode_steps: 1000
-  embedding_dim: 10
   paper_expert_return: null
   expert_return: null
   random_return: 1.77
@@ -44,7 +41,6 @@ halfcheetah:
   gym_id: HalfCheetah-v5
   description: "planar cheetah runner; never terminates (beyond the paper)"
   max_episode_steps: 1000
-  embedding_dim: 10
   paper_expert_return: null
   expert_return: null
   random_return: -282.49

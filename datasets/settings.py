@@ -1,0 +1,99 @@
+"""Typed settings: one frozen dataclass per settings file, checked when a spec is made.
+
+Used by every layer (the algorithms' settings files, the task registry, the presets, the experts'
+settings), so it sits at the bottom, beside the errors. The YAML files stay the source (their resolved dicts are what a run id hashes and `config.json`
+records, so committed run ids do not move); each file's dataclass says which keys it must have and
+of which type. `check_settings` turns a resolved dict into that dataclass or fails with one line
+naming the file, the key and the valid choices: an unknown, missing or ill-typed key, or a value
+outside a `Literal`'s choices, fails before any run starts instead of as N failed runs.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from typing import Any, Literal, TypeVar, get_args, get_origin
+
+T = TypeVar("T")
+UNIONS = (typing.Union, types.UnionType)  # Optional[X] and X | Y
+
+
+def check_settings(schema: type[T], values: dict[str, Any], where: str) -> T:
+    """`values` as a `schema` instance, every key and type checked (nested sections are dataclasses)."""
+    if not isinstance(values, dict):
+        raise ValueError(f"{where}: expected a section of settings, got {values!r}")
+    fields = {f.name: f for f in dataclasses.fields(schema)}
+    unknown = sorted(set(values) - set(fields))
+    if unknown:
+        raise ValueError(f"{where}: unknown setting {', '.join(unknown)}; valid: {', '.join(sorted(fields))}")
+    hints = typing.get_type_hints(schema)
+    checked = {}
+    for name, field in fields.items():
+        if name not in values:
+            if field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING:
+                raise ValueError(f"{where}: missing setting {name!r}")
+            continue
+        checked[name] = _checked(hints[name], values[name], f"{where}: {name}")
+    return schema(**checked)
+
+
+def _checked(hint: Any, value: Any, where: str) -> Any:
+    origin, args = get_origin(hint), get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        return check_settings(hint, value, where)
+    if origin is Literal:
+        if value not in args:
+            raise ValueError(f"{where} is {value!r}; valid: {', '.join(map(str, args))}")
+        return value
+    if origin in UNIONS:
+        for option in args:
+            try:
+                return _checked(option, value, where)
+            except ValueError:
+                pass
+        raise ValueError(f"{where} is {value!r}; expected {_describe(hint)}")
+    if hint is type(None):
+        if value is not None:
+            raise ValueError(f"{where} is {value!r}; expected nothing (null)")
+        return None
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where} is {value!r}; expected a list ({_describe(hint)})")
+        items = args[:1] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
+        if len(items) != len(value):
+            raise ValueError(f"{where} is {value!r}; expected {len(items)} values")
+        return tuple(_checked(h, v, f"{where}[{i}]") for i, (h, v) in enumerate(zip(items, value)))
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{where} is {value!r}; expected true or false")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{where} is {value!r}; expected an integer")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"{where} is {value!r}; expected a finite number")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{where} is {value!r}; expected a word")
+        return value
+    if hint is dict:  # a free-form record (a task's standing pose): its reader checks its keys
+        if not isinstance(value, dict):
+            raise ValueError(f"{where} is {value!r}; expected a section")
+        return value
+    raise TypeError(f"{where}: settings type {hint!r} is not supported")  # a schema bug, not user input
+
+
+def _describe(hint: Any) -> str:
+    origin, args = get_origin(hint), get_args(hint)
+    if origin is Literal:
+        return " or ".join(map(repr, args))
+    if origin in UNIONS:
+        return " or ".join(_describe(a) for a in args)
+    if origin is tuple:
+        return "a list of " + _describe(args[0])
+    return {int: "an integer", float: "a number", bool: "true or false", str: "a word", dict: "a section",
+            type(None): "null"}.get(hint, getattr(hint, "__name__", str(hint)))
