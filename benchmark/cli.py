@@ -1,4 +1,7 @@
-"""The `bench` command line. Each subcommand parses, validates, then calls one library function."""
+"""The `bench` command line. Each subcommand parses, validates, then calls one library function.
+
+Where a command lives: this file holds the entry point and the commands about data (list, expert,
+data, references); benchmark/commands.py the commands about runs (run, perf, report, eval, render)."""
 from __future__ import annotations
 
 import argparse

@@ -1,5 +1,5 @@
-"""The `bench run`, `bench perf` and `bench report` subcommands: parsers and handlers (cli.py has
-the data commands and the entry point)."""
+"""The commands about runs (`bench run`, `perf`, `report`, `eval`, `render`): parsers and handlers.
+cli.py holds the entry point and the commands about data (list, expert, data, references)."""
 from __future__ import annotations
 
 import os
