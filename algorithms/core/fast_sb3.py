@@ -6,7 +6,7 @@ tensors, not arithmetic: a `torch.distributions.Normal` built and argument-check
 minibatch, six numpy -> tensor copies per minibatch, `policy.parameters()` walked three times
 per step (zero_grad, clip, step), five `.item()` calls for the logs. `FastPPO.train` does the
 same operations in the same order on the same random permutation, so the parameters after each
-update are identical to SB3's (tests/test_fast_ppo.py checks them with `torch.equal` over whole
+update are identical to SB3's (tests/test_fast_sb3.py checks them with `torch.equal` over whole
 runs); it only moves the overhead out of the inner loop. Only what this project's learner uses is
 supported (a Box action space, a diagonal Gaussian without gSDE, no value clipping, no
 target_kl); anything else falls back to SB3's own `train`.
@@ -29,6 +29,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
@@ -51,9 +52,10 @@ class FastPPO(PPO):
 
     def _fast_path_applies(self) -> bool:
         policy = self.policy
-        return (self.enabled and isinstance(self.action_space, spaces.Box) and not self.use_sde and self.clip_range_vf is None
-                and self.target_kl is None and isinstance(policy.action_dist, DiagGaussianDistribution)
-                and policy.share_features_extractor and isinstance(policy.features_extractor.flatten, nn.Flatten))
+        return (self.enabled and isinstance(self.action_space, spaces.Box) and not self.use_sde
+                and self.clip_range_vf is None and self.target_kl is None
+                and isinstance(policy.action_dist, DiagGaussianDistribution)
+                and policy.share_features_extractor and type(policy.features_extractor) is FlattenExtractor)
 
     def _flattened_buffer(self) -> dict[str, torch.Tensor]:
         """The rollout as (n_steps * n_envs, ...) tensors, flattened exactly as `RolloutBuffer.get`
