@@ -32,6 +32,7 @@ PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_ra
             "vf_coef", "max_grad_norm")
 
 LearningRateSchedule = Literal["constant", "linear"]
+ADAM_EPS = 1e-8  # PyTorch's default; see `policy_kwargs`
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,7 @@ class LearnerSettings:
     normalize_reward: bool  # divide rewards by the running std of the discounted return
     learning_rate_schedule: LearningRateSchedule = "constant"
     adam_fused: bool = False
-    adam_eps: float = 1e-8  # see `policy_kwargs`
+    adam_eps: float = ADAM_EPS
     log_std_init: float | None = None  # set: no orthogonal init (RL-Zoo's HalfCheetah expert)
 
 
@@ -98,7 +99,7 @@ def policy_kwargs(ppo_cfg: dict[str, Any]) -> dict[str, Any]:
         # settings say otherwise: the shared learner has used 1e-8 since the fused-Adam change
         # (docs/tuning.md), the experts SB3's 1e-5.
         "optimizer_kwargs": {"fused": bool(ppo_cfg.get("adam_fused", False)),
-                             "eps": float(ppo_cfg.get("adam_eps", 1e-8))}}
+                             "eps": float(ppo_cfg.get("adam_eps", ADAM_EPS))}}
     if ppo_cfg.get("log_std_init") is not None:  # RL-Zoo's HalfCheetah expert: a fixed initial std, no orthogonal init
         kwargs.update(log_std_init=ppo_cfg["log_std_init"], ortho_init=False)
     return kwargs
