@@ -14,6 +14,8 @@ from datasets.tasks import Task
 
 Act = Callable[[np.ndarray], np.ndarray]  # observations (n, obs_dim) -> actions (n, act_dim)
 
+SNAPSHOT_DIR = "snapshots"  # a method's embedding snapshots inside `folder`, which the report reads
+
 
 class RunContext(Protocol):
     seed: int  # seeds the method's own generators (the runner has seeded torch, numpy and the env)

@@ -17,7 +17,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from algorithms.context import RunContext
+from algorithms.context import SNAPSHOT_DIR, RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
                                          reward_from_logits)
 from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
@@ -274,5 +274,5 @@ def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.
 def train(ctx: RunContext) -> None:
     expert = ctx.demos.transitions()
     model = DomainAdversarialRewardModel(expert, make_anchor(ctx, expert), ctx.config, ctx.seed,
-                                         ctx.folder / "snapshots")
+                                         ctx.folder / SNAPSHOT_DIR)
     train_with_reward_model(ctx, model)

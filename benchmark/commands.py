@@ -89,12 +89,13 @@ def cmd_report(args) -> int:
     import sys
 
     from benchmark.report.build import build_report
+    from benchmark.store import RUNS_CSV
 
-    inputs = args.inputs or sorted(p.parent for p in results_root().glob("*/runs.csv"))
+    inputs = args.inputs or sorted(p.parent for p in results_root().glob(f"*/{RUNS_CSV}"))
     if not inputs:
         raise UserError(f"no results folders under {results_root()}; run `bench run` first or pass --in DIR")
     for folder in inputs:
-        if not (folder / "runs.csv").is_file():
+        if not (folder / RUNS_CSV).is_file():
             raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
     if args.out is None and len(inputs) > 1:
         raise UserError("several --in folders need --out DIR for the combined report")
@@ -232,13 +233,14 @@ def cmd_eval(args) -> int:
     import json
 
     from benchmark.playback import evaluate_saved_policy, write_video
+    from benchmark.store import RESULT
 
     if args.episodes is not None and args.episodes < 1:
         raise UserError(f"--episodes must be a positive number, got {args.episodes}")
     if args.video is not None and args.video.suffix.lower() != ".gif":
         raise UserError(f"--video {args.video}: write a .gif (Pillow); MP4 would need ffmpeg")
     result, spec = evaluate_saved_policy(args.run_dir, args.episodes)
-    recorded = args.run_dir / "result.json"
+    recorded = args.run_dir / RESULT
     print(f"{spec['algo']} {spec['env']} {spec['noise']} seed {spec['seed']}: return {result['return_mean']:.2f} "
           f"+- {result['return_std']:.2f} over {result['episodes']} episodes, forward velocity "
           f"{result['forward_velocity']:.3f} m/s")

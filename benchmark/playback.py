@@ -13,6 +13,7 @@ import numpy as np
 from algorithms.policy_io import PolicySnapshot
 from benchmark.evaluation import evaluate
 from benchmark.runner import FINAL_EVAL_SEED
+from benchmark.store import CONFIG
 from datasets import rollout
 from datasets.errors import UserError
 from datasets.tasks import get_task
@@ -20,7 +21,7 @@ from datasets.tasks import get_task
 
 def load_run(run_dir: Path) -> tuple[dict[str, Any], PolicySnapshot]:
     """The run's spec and its final policy; one line when the folder is not a run with one."""
-    config, policy = run_dir / "config.json", run_dir / "policy.json"
+    config, policy = run_dir / CONFIG, run_dir / "policy.json"
     if not config.is_file():
         raise UserError(f"{run_dir} is not a run folder (no config.json); pass DIR/runs/<run_id>")
     if not policy.is_file() or not (run_dir / "policy.pt").is_file():

@@ -25,7 +25,7 @@ from benchmark.evaluation import evaluate
 from benchmark.progress import Progress
 from benchmark.spec import RunSpec
 from benchmark.standing import stands_still
-from benchmark.store import base_result, publish_run, run_config, run_dir, staging_folder
+from benchmark.store import CONFIG, METRICS, RESULT, base_result, publish_run, run_config, run_dir, staging_folder
 from datasets.atomic import write_json
 from datasets.errors import NonFiniteError
 from datasets.prepare import noisy_demonstrations
@@ -128,7 +128,7 @@ class RunContext:
 
     def _write_metrics(self) -> None:
         keys = list(dict.fromkeys(k for row in self.rows for k in row))
-        with open(self.folder / "metrics.csv", "w", newline="") as f:
+        with open(self.folder / METRICS, "w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=keys)
             writer.writeheader()
             writer.writerows(self.rows)
@@ -153,7 +153,7 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
     """Train and evaluate one run, publish `out_dir/runs/<id>/`, and return its result row.
     (`side_by_side_eval=False`: the previous evaluation's cost, for `bench perf --baseline` only.)"""
     staging = staging_folder(spec, out_dir)
-    write_json(staging / "config.json", run_config(spec))
+    write_json(staging / CONFIG, run_config(spec))
     start = time.time()
     seed_everything(spec.seed)
     ctx = None
@@ -187,6 +187,6 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
         if ctx is not None:
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
-    write_json(staging / "result.json", result)
+    write_json(staging / RESULT, result)
     return publish_run(staging, run_dir(out_dir, spec.run_id), result)
 

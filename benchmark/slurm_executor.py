@@ -21,7 +21,7 @@ from submitit.helpers import Checkpointable, DelayedSubmission
 
 from benchmark.runner import run_one
 from benchmark.spec import RunSpec
-from benchmark.store import record_failure, run_dir
+from benchmark.store import RESULT, record_failure, run_dir
 from datasets.errors import UserError, unknown
 
 CLUSTER_ENV = "BENCH_SUBMITIT_CLUSTER"
@@ -86,7 +86,7 @@ class SlurmExecutor:
         try:
             return job.result()
         except Exception as e:  # the job died (killed, out of memory, out of requeues)
-            published = run_dir(out_dir, spec.run_id) / "result.json"
+            published = run_dir(out_dir, spec.run_id) / RESULT
             if published.is_file() and json.loads(published.read_text()).get("status") == "ok":
                 return json.loads(published.read_text())  # it died after publishing its run
             reason = str(e).strip().splitlines()[0] if str(e).strip() else ""

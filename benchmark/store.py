@@ -24,6 +24,11 @@ from benchmark.spec import RunSpec, config_id_of
 from datasets.atomic import publish_dir, write_json, write_text
 from datasets.versions import git_commit, package_versions
 
+# The files of a run folder and of a results folder: their one spelling (the report, the HTML
+# page, `bench eval` and the executors read them through these names).
+CONFIG, RESULT, METRICS = "config.json", "result.json", "metrics.csv"
+RUNS_CSV = "runs.csv"
+
 RUNS_CSV_COLUMNS = ["run_id", "algo", "label", "config_id", "env", "noise", "seed", "status", "return_mean", "return_std",
                     "normalized_return", "best_return", "best_normalized_return", "env_steps",
                     "forward_displacement", "forward_velocity", "stands_still", "budget", "budget_unit", "preset", "wall_s", "error"]
@@ -46,7 +51,7 @@ def is_ok(result: dict) -> bool:
 def finished_results(out_dir: Path) -> dict[str, dict]:
     """run_id -> result, for every published run folder."""
     results = {}
-    for f in sorted((out_dir / "runs").glob("*/result.json")):
+    for f in sorted((out_dir / "runs").glob(f"*/{RESULT}")):
         try:
             results[f.parent.name] = json.loads(f.read_text())
         except (OSError, json.JSONDecodeError):
@@ -58,7 +63,7 @@ def run_identity(run_dir: Path) -> dict[str, str]:
     """A run's label and config id, from its config.json (so runs made before either existed get
     them too); empty when config.json is unreadable."""
     try:
-        spec = json.loads((run_dir / "config.json").read_text())["spec"]
+        spec = json.loads((run_dir / CONFIG).read_text())["spec"]
     except (OSError, json.JSONDecodeError, KeyError, TypeError):
         return {"label": "", "config_id": ""}
     return {"label": spec.get("label", ""), "config_id": config_id_of(spec)}
@@ -69,7 +74,7 @@ def write_runs_csv(out_dir: Path) -> Path:
             for run_id, result in finished_results(out_dir).items()]
     frame = pd.DataFrame(rows, columns=RUNS_CSV_COLUMNS)
     frame = frame.sort_values(["algo", "label", "env", "noise", "seed", "run_id"], kind="stable")
-    path = out_dir / "runs.csv"
+    path = out_dir / RUNS_CSV
     write_text(path, frame.to_csv(index=False, float_format="%.6g"))
     return path
 
@@ -107,7 +112,7 @@ def publish_run(staging: Path, final: Path, result: dict[str, Any]) -> dict[str,
     except OSError:
         shutil.rmtree(staging, ignore_errors=True)
         try:
-            return json.loads((final / "result.json").read_text())
+            return json.loads((final / RESULT).read_text())
         except (OSError, json.JSONDecodeError):
             raise RuntimeError(f"could not publish {final} and no other process did") from None
 
@@ -127,10 +132,10 @@ def record_failure(spec: RunSpec, out_dir: Path, error: str, wall_s: float) -> d
     """Publish a failed run for a worker that died (so it never returned a result): config.json and
     result.json with the keys `run_one` writes for a failed run; a rerun retries it."""
     staging = staging_folder(spec, out_dir)
-    write_json(staging / "config.json", run_config(spec))
+    write_json(staging / CONFIG, run_config(spec))
     result = {**base_result(spec), "status": "failed",
               "error": error.splitlines()[0] if error else "failed", "wall_s": round(wall_s, 2)}
-    write_json(staging / "result.json", result)
+    write_json(staging / RESULT, result)
     (staging / "log.txt").write_text(f"{time.strftime('%H:%M:%S')} worker lost: {error}\n")
     publish_dir(staging, run_dir(out_dir, spec.run_id))
     return result

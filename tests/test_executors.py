@@ -12,6 +12,7 @@ import pytest
 
 import algorithms
 from algorithms.base import Algorithm
+from algorithms.bc import BCSettings
 from benchmark.cli import main
 from benchmark.runner import run_one
 from benchmark.spec import make_spec
@@ -75,7 +76,7 @@ def local_store(tmp_path_factory) -> Path:
 def test_run_one_writes_these_keys_for_a_failed_run(tmp_path, monkeypatch):
     def boom(ctx):
         raise RuntimeError("deliberate failure")
-    monkeypatch.setitem(algorithms.ALGORITHMS, "boom", Algorithm("boom", "test", boom, True, "bc.yaml"))
+    monkeypatch.setitem(algorithms.ALGORITHMS, "boom", Algorithm("boom", "test", boom, True, "bc.yaml", BCSettings))
     result = run_one(make_spec("boom", "hopper", "none", 0, "smoke"), tmp_path)
     assert result["status"] == "failed" and set(result) == RUN_KEYS_FAILED
 

@@ -12,6 +12,7 @@ import pytest
 
 import algorithms
 from algorithms.base import Algorithm
+from algorithms.bc import BCSettings
 from benchmark.spec import make_spec
 from benchmark.store import RUNS_CSV_COLUMNS
 from benchmark.sweep import run_sweep
@@ -144,7 +145,7 @@ def _nan(ctx):
 def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_root, tmp_path, monkeypatch, capsys):
     use_root(tiny_root)
     for name, fn in (("boom", _boom), ("nanloss", _nan)):
-        monkeypatch.setitem(algorithms.ALGORITHMS, name, Algorithm(name, "test", fn, True, "bc.yaml"))
+        monkeypatch.setitem(algorithms.ALGORITHMS, name, Algorithm(name, "test", fn, True, "bc.yaml", BCSettings))
     specs = [make_spec(a, "hopper", "none", 0, "smoke") for a in ("boom", "bc", "nanloss")]
     assert run_sweep(specs, tmp_path / "s", workers=1) == 1
     runs = pd.read_csv(tmp_path / "s" / "runs.csv").set_index("algo")

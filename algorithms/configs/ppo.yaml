@@ -13,7 +13,10 @@
 # per setting (0.74 +- 0.28 against 0.81 +- 0.16; the first 3 seeds had suggested 0.49 against
 # 0.76). SAIL: 0.57 (0.52 before). Faster settings that learned worse are recorded there
 # (minibatch 256: GAIL 0.60 and 0.07; with learning rate 1e-3: 0.88 mean; 5 epochs: 0.65). The
-# previous setting (1 x 2048, plain Adam) is what `bench perf --whole-run --baseline` times.
+# previous setting (1 x 2048, plain Adam, SB3's own code) is what `bench perf --whole-run
+# --baseline` times. The update itself runs through FastPPO (algorithms/core/fast_sb3.py): SB3's
+# numbers bit for bit, less Python; with it a whole GAIL run at `quick` is 2.43x cheaper than
+# with the previous setting (docs/tuning.md).
 # Adam's eps is PyTorch's 1e-8 (`adam_eps`, default in algorithms/core/loop.py), not SB3's 1e-5:
 # since the fused-Adam change the optimizer keywords replace SB3's default (docs/tuning.md).
 default:

@@ -2,12 +2,12 @@
 # Read by benchmark/costs.py: `bench list` and `bench run --dry-run` price runs from it.
 machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu, 1 thread
 core_s_per_100k_env_steps:
-  gail: 99.9
-  dida: 98.3
-  sail: 119.8
-  gwil: 125.0
-  tpil: 105.3
-  ppo: 69.9
+  gail: 42.2
+  dida: 59.0
+  sail: 54.2
+  gwil: 61.4
+  tpil: 61.5
+  ppo: 42.6
   gwil-sac: 1431.2
 offline_core_s_per_1k_updates:
-  bc: 2.32
+  bc: 1.44

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmark.store import run_dir
+from benchmark.store import CONFIG, METRICS, run_dir
 
 STYLE = """
 body { font: 14px/1.45 system-ui, sans-serif; margin: 2em auto; max-width: 78em; padding: 0 1em; color: #222; }
@@ -123,8 +123,8 @@ def runs_table(runs: pd.DataFrame, out: Path, link_logs: bool = True) -> str:
         anchored.add(anchor)
         folder = run_dir(r.folder, r.run_id)
         videos = sorted(folder.glob("*.gif"))
-        files = " ".join(filter(None, [_link(folder / "config.json", out, "config"),
-                                       _link(folder / "metrics.csv", out, "curve"),
+        files = " ".join(filter(None, [_link(folder / CONFIG, out, "config"),
+                                       _link(folder / METRICS, out, "curve"),
                                        _link(folder / "log.txt", out, "log") if link_logs else "",
                                        *(_link(v, out, "video") for v in videos)]))
         standing = bool(r.stands_still)

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from benchmark.store import run_dir, run_identity
+from algorithms.context import SNAPSHOT_DIR
+from benchmark.store import METRICS, RUNS_CSV, run_dir, run_identity
 from datasets.errors import UserError
 
 
@@ -22,7 +23,7 @@ class Results:
         """Every run's metrics.csv stacked, with algo, env, noise, seed attached."""
         frames = []
         for run in self.runs.itertuples():
-            path = run_dir(run.folder, run.run_id) / "metrics.csv"
+            path = run_dir(run.folder, run.run_id) / METRICS
             if path.exists():
                 frame = pd.read_csv(path)
                 frame[["algo", "env", "noise", "seed"]] = run.algo, run.env, run.noise, run.seed
@@ -33,7 +34,7 @@ class Results:
         """(algo, env, noise, seed) -> embedding snapshots, for the runs that wrote them (DIDA, TPIL)."""
         out = {}
         for run in self.runs.itertuples():
-            files = sorted((run_dir(run.folder, run.run_id) / "snapshots").glob("round_*.npz"))
+            files = sorted((run_dir(run.folder, run.run_id) / SNAPSHOT_DIR).glob("round_*.npz"))
             if files:
                 out[(run.algo, run.env, run.noise, run.seed)] = files
         return out
@@ -46,7 +47,7 @@ REQUIRED_COLUMNS = ("run_id", "algo", "env", "noise", "seed", "status", "return_
 def load_results(folders: list[Path]) -> Results:
     frames = []
     for folder in folders:
-        csv = folder / "runs.csv"
+        csv = folder / RUNS_CSV
         if not csv.is_file():
             raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
         try:
