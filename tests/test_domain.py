@@ -100,7 +100,8 @@ def test_the_labels_of_both_discriminators():
 def test_variants_change_one_setting_each():
     base = ALGORITHMS["dida"].config("hopper")
     assert base["sar"] and base["das"] and base["anchor"] == "shuffle" and base["sar_p"] == pytest.approx(2 / 3)
-    assert ALGORITHMS["dida"].config("swimmer")["noise_disc_updates"] == 7 and base["noise_disc_updates"] == 5
+    # the paper's 5 (Hopper) and 7 (Swimmer) D_n steps, times the four passes per round (docs/dida.md)
+    assert ALGORITHMS["dida"].config("swimmer")["noise_disc_updates"] == 4 * 7 and base["noise_disc_updates"] == 4 * 5
     diff = lambda name: {k for k, v in ALGORITHMS[name].config("hopper").items() if base.get(k) != v}
     assert diff("dida-no-das") == {"das"}
     assert diff("dida-no-sar") == {"sar", "das"}

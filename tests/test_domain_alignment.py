@@ -105,7 +105,9 @@ def test_update_counts_per_round_as_configured(k, m, every, n_disc):
 
 def test_defaults_follow_the_documented_reading():
     cfg = ALGORITHMS["dida"].config("hopper")
-    assert cfg["policy_updates_per_round"] * cfg["policy_minibatch_size"] == cfg["batch_size"]
+    # four passes over the round's N rows in minibatches of 256, and D_n 4 x the paper's steps
+    assert cfg["policy_updates_per_round"] * cfg["policy_minibatch_size"] == 4 * cfg["batch_size"]
+    assert cfg["noise_disc_updates"] == 4 * 5
     assert cfg["p_acc_timing"] == "before_update" and cfg["input_scaling"] == "global"
     tpil = ALGORITHMS["tpil"].config("hopper")
     for key in ("input_scaling", "policy_updates_per_round", "policy_minibatch_size",

@@ -10,13 +10,13 @@ default:
   learning_rate: 3.0e-4
   batch_size: 2048
   lambda0: 0.5
-  noise_disc_updates: 5
+  noise_disc_updates: 20  # 4 x the paper's 5 (Swimmer: 4 x 7), with 4 x the G_f + D_p steps below [5]
   # added after the first runs (docs/dida.md, "Alignment settings"; the first runs' values in
   # brackets). Input transform: one mean and one std over all entries of the noisy expert's
   # states, for every domain (per_buffer: the imitator by its own running statistics) [fixed]
   input_scaling: global
   # G_f + D_p minibatch steps per round and their size [1 x 2048]
-  policy_updates_per_round: 8
+  policy_updates_per_round: 32  # [1; then 8]
   policy_minibatch_size: 256
   # D_n learns every k-th round (noise_disc_updates steps each time) [1]
   noise_disc_every: 1
@@ -34,4 +34,4 @@ default:
   snapshot_rounds: [1, 10, 50, 150, 450]
 swimmer:
   embedding_dim: 7
-  noise_disc_updates: 7
+  noise_disc_updates: 28
