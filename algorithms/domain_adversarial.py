@@ -19,7 +19,7 @@ import torch.nn.functional as F
 
 from algorithms.context import SNAPSHOT_DIR, RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
-                                         reward_from_logits)
+                                         interpolate_gradient_penalty, reward_from_logits)
 from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
                                     das_mix, domain_weight, noise_accuracy, reverse_gradient)
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
@@ -45,6 +45,7 @@ class DomainAdversarialSettings:
     learning_rate: float
     batch_size: int  # N rows of each buffer per round
     lambda0: float
+    policy_disc_gradient_penalty: float  # zero-centred, on expert-mix interpolates of D_p's input
     noise_disc_updates: int
     input_scaling: InputScaling
     policy_updates_per_round: int
@@ -67,7 +68,8 @@ class DomainAdversarialSettings:
 # set every one; `alignment_probe.py` runs them; docs/dida.md gives the chosen defaults and the
 # figures behind them).
 LEGACY = {"input_scaling": "fixed", "policy_updates_per_round": 1, "policy_minibatch_size": None,
-          "noise_disc_every": 1, "p_acc_timing": "after_update", "adversarial_noise_disc": "updated"}
+          "noise_disc_every": 1, "p_acc_timing": "after_update", "adversarial_noise_disc": "updated",
+          "policy_disc_gradient_penalty": 0.0}
 CHOICES = {"input_scaling": get_args(InputScaling), "p_acc_timing": get_args(PAccTiming),
            "adversarial_noise_disc": get_args(AdversarialNoiseDisc)}
 
@@ -213,11 +215,15 @@ class DomainAdversarialRewardModel:
             h_mix, chosen, positions = das_mix(h_a, h_i, p_das, alpha, self.generator, return_positions=True)
             e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
             policy_loss = discriminator_loss(e_logits, mix_logits)
+            penalty_weight = setting(cfg, "policy_disc_gradient_penalty")
+            penalty = (penalty_weight * interpolate_gradient_penalty(  # GAIL's remedy for a vanishing reward
+                self.policy_disc, h_e.detach(), h_mix.detach(), self.generator, target=0.0)
+                if penalty_weight else 0.0)
             z_all, labels_mb = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
             adversarial_noise_loss = F.binary_cross_entropy_with_logits(
                 adversary(reverse_gradient(z_all, lam)), labels_mb)
             self.opt_main.zero_grad()
-            (policy_loss + adversarial_noise_loss).backward()
+            (policy_loss + penalty + adversarial_noise_loss).backward()
             self.opt_main.step()
             self.policy_steps += 1
             with torch.no_grad():

@@ -34,6 +34,7 @@ def test_clean_and_noisy_expert_embeddings_have_the_same_scale_at_round_1(seed):
     within 2x of each other after one round (the first runs: 5-8x)."""
     data = probe_data("hopper", "shuffle", seed, "expert")
     cfg = ALGORITHMS["dida"].config("hopper")
+    torch.manual_seed(seed)  # the networks' initialisation, as a run seeds it (not the previous test's state)
     model = DomainAdversarialRewardModel(data.expert, data.anchor, cfg, seed)
     stats = model.update(clean_batch(data, cfg["batch_size"], seed), progress=0.0)
     with torch.no_grad():
@@ -60,18 +61,13 @@ def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
 RANKING_ROUNDS = 40
 
 
-@pytest.mark.parametrize("noise,threshold", [
-    # The issue's target under shuffle is not met (an open result, docs/dida.md): expected to
-    # fail, and not strict, so a machine whose float rounding lifts one seed over 0.7 does not
-    # turn a known shortfall into a red CI run; the clean case below is the hard check.
-    pytest.param("shuffle", 0.7, marks=pytest.mark.xfail(strict=False, reason=(
-        "target not met: AUC 0.37 / 0.52 (seeds 0 / 1) at round 40, 0.45 / 0.66 at round 100; "
-        "docs/dida.md, Alignment settings"))),
-    ("none", 0.9)])
+@pytest.mark.parametrize("noise,threshold", [("shuffle", 0.7), ("none", 0.9)])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, threshold, seed):
     """Trained against a clean random-policy imitator, the reward ranks held-out clean expert
-    transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle)."""
+    transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle; 8
+    G_f + D_p and 5 D_n steps per round: 0.37 / 0.52 at round 40, expected to fail until the
+    reward model took 4x the steps per round)."""
     res = run_probe("hopper", noise, seed, "random", RANKING_ROUNDS, (RANKING_ROUNDS,))
     assert res["auc"][RANKING_ROUNDS] > threshold
 
