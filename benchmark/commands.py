@@ -53,7 +53,8 @@ def add_commands(sub) -> None:
                    help="time complete runs (training, reward model, evaluation at --preset's protocol); "
                    "--steps defaults to 100000 here")
     p.add_argument("--baseline", action="store_true",
-                   help="with --whole-run: also time each method under the previous shared setting")
+                   help="with --whole-run: also time each method under the previous shared setting, "
+                   "through SB3's own PPO update and DummyVecEnv")
     p.add_argument("--preset", default="quick", help="with --whole-run: the evaluation protocol (default quick)")
     p.add_argument("--noise", default="none", help="with --whole-run: the demonstrations' noise (default none)")
     p.add_argument("--save-costs", action="store_true",
