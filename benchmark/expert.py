@@ -10,12 +10,13 @@ import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import torch
 import yaml
 
+from algorithms.core.loop import PPOHyperparameters
 from benchmark.evaluation import evaluate
 from benchmark.paths import CONFIG_DIR
 from datasets.atomic import publish_dir, staging_dir, write_json
@@ -33,22 +34,12 @@ EVAL_EPISODES = 100  # the paper's protocol for the expert's return
 
 
 @dataclass(frozen=True)
-class ExpertSettings:
-    """One env's section of `benchmark/configs/expert_ppo.yaml` (PPO keywords, plus the budget)."""
+class ExpertSettings(PPOHyperparameters):
+    """One env's section of `benchmark/configs/expert_ppo.yaml` (PPO keywords, plus the budget);
+    its rewards are scaled by VecNormalize."""
 
     steps: int
-    n_envs: int
-    n_steps: int
-    batch_size: int
-    n_epochs: int
-    learning_rate: float
-    gamma: float
-    gae_lambda: float
-    clip_range: float
-    ent_coef: float
-    normalize_reward: bool  # VecNormalize's reward scaling
     net_arch: tuple[int, ...]  # policy and value alike
-    activation: Literal["tanh", "relu"]
     vf_coef: float = 0.5  # SB3's defaults where a section says nothing
     max_grad_norm: float = 0.5
     log_std_init: float | None = None

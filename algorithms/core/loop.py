@@ -35,9 +35,12 @@ LearningRateSchedule = Literal["constant", "linear"]
 ADAM_EPS = 1e-8  # PyTorch's default; see `policy_kwargs`
 
 
+Activation = Literal["tanh", "relu"]  # algorithms/mlp.py's ACTIVATIONS
+
+
 @dataclass(frozen=True)
-class LearnerSettings:
-    """`algorithms/configs/ppo.yaml`, with a method's own `ppo:` section merged on top."""
+class PPOHyperparameters:
+    """What the methods' learner settings and an expert's (benchmark/expert.py) both must give."""
 
     n_envs: int
     n_steps: int
@@ -48,12 +51,18 @@ class LearnerSettings:
     gae_lambda: float
     clip_range: float
     ent_coef: float
+    activation: Activation
+    normalize_reward: bool  # scale rewards by the running std of the discounted return
+
+
+@dataclass(frozen=True)
+class LearnerSettings(PPOHyperparameters):
+    """`algorithms/configs/ppo.yaml`, with a method's own `ppo:` section merged on top."""
+
     vf_coef: float
     max_grad_norm: float
     policy_hidden: tuple[int, ...]
     value_hidden: tuple[int, ...]
-    activation: Literal["tanh", "relu"]  # algorithms/mlp.py's ACTIVATIONS
-    normalize_reward: bool  # divide rewards by the running std of the discounted return
     learning_rate_schedule: LearningRateSchedule = "constant"
     adam_fused: bool = False
     adam_eps: float = ADAM_EPS
