@@ -61,18 +61,21 @@ def has_setting(config: dict[str, Any], key: str) -> bool:
     return not isinstance(node, dict)
 
 
-def apply_overrides(config: dict[str, Any], overrides: Overrides, algo: str) -> dict[str, Any]:
+def apply_overrides(config: dict[str, Any], overrides: Overrides, algo: str,
+                    settable: dict[str, Any] | None = None) -> dict[str, Any]:
     """A copy of `config` with the overrides this algorithm has applied (type-checked); keys it
-    lacks are left to the other algorithms of the sweep (`check_overrides` makes sure one has it)."""
-    out = _copy(config)
+    lacks are left to the other algorithms of the sweep (`check_overrides` makes sure one has it).
+    `settable`: `config` with its settings' defaults filled in (`datasets.settings.with_defaults`),
+    so a setting the file leaves at its default (`ppo.learning_rate_schedule`) can be set too."""
+    out, settable = _copy(config), settable or config
     for key, (text, value) in overrides.items():
-        if not has_setting(out, key):
+        if not has_setting(settable, key):
             continue
         *path, leaf = key.split(".")
-        node = out
+        node, default = out, settable
         for part in path:
-            node = node[part]
-        node[leaf] = _typed(key, text, value, node[leaf], algo)
+            node, default = node[part], default[part]
+        node[leaf] = _typed(key, text, value, node.get(leaf, default[leaf]), algo)
     return out
 
 

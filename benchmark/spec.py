@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from algorithms import get_algorithm
-from datasets.settings import check_settings
+from datasets.settings import check_settings, with_defaults
 from benchmark.overrides import Overrides, apply_overrides, flatten
 from benchmark.presets import get_preset
 from datasets.errors import UserError
@@ -88,7 +88,7 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
         base = algorithm.config(task.name)
     except ValueError as e:  # a settings file that does not check (algorithms/base.py)
         raise UserError(f"{algorithm.name}: {e}") from None
-    config = apply_overrides(base, overrides or {}, algorithm.name)
+    config = apply_overrides(base, overrides or {}, algorithm.name, with_defaults(algorithm.settings, base))
     try:  # every key, type and choice of the resolved settings, before any run starts
         check_settings(algorithm.settings, config, algorithm.config_file)
     except ValueError as e:

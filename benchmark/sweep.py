@@ -16,6 +16,7 @@ from benchmark.spec import RunSpec, make_spec
 from benchmark.store import finished_results, is_ok, remove_stale_staging, write_runs_csv
 from datasets.errors import UserError, unknown
 from datasets.noise import PAPER_NOISES, parse_noise, split_noises
+from datasets.settings import with_defaults
 from datasets.tasks import tasks
 
 
@@ -60,7 +61,8 @@ def grid_specs(grid: Grid, preset: str, steps: int | None, overrides: Overrides 
     and `label` (`--label`) make the sweep a named variant; `dataset` replaces the shipped
     demonstrations (one env only: a dataset is recorded in one env)."""
     if overrides:
-        for note in check_overrides({a: ALGORITHMS[a].config(grid.envs[0]) for a in grid.algos}, overrides):
+        settable = {a: with_defaults(ALGORITHMS[a].settings, ALGORITHMS[a].config(grid.envs[0])) for a in grid.algos}
+        for note in check_overrides(settable, overrides):
             print(f"bench run: {note}", file=sys.stderr)
     if dataset is not None and len(grid.envs) != 1:
         raise UserError(f"--dataset holds demonstrations of one env; got --env {','.join(grid.envs)}")

@@ -38,6 +38,20 @@ def check_settings(schema: type[T], values: dict[str, Any], where: str) -> T:
     return schema(**checked)
 
 
+def with_defaults(schema: type, values: dict[str, Any]) -> dict[str, Any]:
+    """`values` with each setting the schema gives a default and `values` leaves out, at that
+    default (nested sections too): the settings `bench run --set` may change. The resolved config
+    (and so a run id) gains such a key only when it is set."""
+    hints, out = typing.get_type_hints(schema), dict(values)
+    for field in dataclasses.fields(schema):
+        if field.name in out:
+            if dataclasses.is_dataclass(hints[field.name]) and isinstance(out[field.name], dict):
+                out[field.name] = with_defaults(hints[field.name], out[field.name])
+        elif field.default is not dataclasses.MISSING:
+            out[field.name] = field.default
+    return out
+
+
 def _checked(hint: Any, value: Any, where: str) -> Any:
     origin, args = get_origin(hint), get_args(hint)
     if dataclasses.is_dataclass(hint):
