@@ -10,7 +10,7 @@ import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from algorithms.base import env_settings
-from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, stock_sb3
+from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, direct_fused_adam_step, stock_sb3
 from algorithms.core.loop import make_ppo, make_vec_env
 from datasets.tasks import get_task
 
@@ -29,7 +29,7 @@ def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
     return model
 
 
-@pytest.mark.parametrize("overrides", [{}, {"ent_coef": 0.01, "learning_rate_schedule": "linear"}])
+@pytest.mark.parametrize("overrides", [{}, {"ent_coef": 0.01, "learning_rate_schedule": "linear"}, {"adam_fused": False}])
 def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides):
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 4, "n_steps": 64, "batch_size": 32, "n_epochs": 3,
            **overrides}
@@ -42,6 +42,15 @@ def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides):
         assert fast.logger.name_to_value[key] == stock.logger.name_to_value[key], key
     for key in ("train/value_loss", "train/policy_gradient_loss", "train/approx_kl", "train/clip_fraction"):
         assert fast.logger.name_to_value[key] == pytest.approx(stock.logger.name_to_value[key], rel=1e-6, abs=1e-9)
+
+
+def test_the_direct_adam_step_applies_to_the_shared_setting_only():
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    fused, plain = _trained(cfg, 64, stock=False), _trained({**cfg, "adam_fused": False}, 64, stock=False)
+    assert cfg["adam_fused"] and direct_fused_adam_step(fused.policy.optimizer) is not None  # what runs use
+    assert direct_fused_adam_step(plain.policy.optimizer) is None  # plain Adam: its own step()
+    fresh = make_ppo(make_vec_env(_short_hopper(), 2, seed=0)[1], cfg, seed=0)
+    assert direct_fused_adam_step(fresh.policy.optimizer) is None  # no state yet: step() creates it
 
 
 def test_settings_outside_the_fast_path_use_sb3s_update(monkeypatch):

@@ -4,7 +4,10 @@ Why: on Hopper PPO's update was over half of a GAIL run (issue 14): 10 epochs of
 64 are 320 small steps per 2,048-step rollout, and most of each step was Python around tiny
 tensors, not arithmetic: a `torch.distributions.Normal` built and argument-checked per
 minibatch, six numpy -> tensor copies per minibatch, `policy.parameters()` walked three times
-per step (zero_grad, clip, step), five `.item()` calls for the logs. `FastPPO.train` does the
+per step (zero_grad, clip, step), five `.item()` calls for the logs, and around the two kernels that
+clip the gradients and the one fused Adam kernel, torch's per-call grouping, checks, hooks and
+profiler records (`clip_grad_norm`, `direct_fused_adam_step`), and six index gathers per minibatch
+where one per epoch and slices do (`shuffled`). `FastPPO.train` does the
 same operations in the same order on the same random permutation, so the parameters after each
 update are identical to SB3's (tests/test_fast_sb3.py checks them with `torch.equal` over whole
 runs); it only moves the overhead out of the inner loop. Only what this project's learner uses is
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from typing import ClassVar, Iterator
+from typing import Callable, ClassVar, Iterator
 
 import numpy as np
 import torch
@@ -43,6 +46,52 @@ def mlp_forward(net: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
     for layer in net:
         x = F.linear(x, layer.weight, layer.bias) if isinstance(layer, nn.Linear) else layer(x)
     return x
+
+
+@torch.no_grad()
+def clip_grad_norm(params: list[nn.Parameter], max_norm: float) -> None:
+    """`torch.nn.utils.clip_grad_norm_(params, max_norm)` for CPU float tensors of one dtype, its
+    operations in its order (foreach norms, the norm of their stack, one foreach multiply by the
+    clamped coefficient), without its per-call grouping and checks."""
+    grads = [p.grad for p in params if p.grad is not None]
+    if not grads:
+        return
+    total_norm = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads, 2.0)), 2.0)
+    torch._foreach_mul_(grads, torch.clamp(max_norm / (total_norm + 1e-6), max=1.0))
+
+
+def direct_fused_adam_step(optimizer: torch.optim.Optimizer) -> Callable[[], None] | None:
+    """For a fused CPU Adam whose state exists (one parameter group, no amsgrad, maximize,
+    capturable or differentiable), a function doing what its `step()` does (the steps counted up,
+    then the one fused kernel over all parameters), without the per-call wrappers, hooks and
+    regrouping; None where that does not apply (then `optimizer.step` is used). A parameter
+    without a gradient falls back to `optimizer.step()` for that step."""
+    if type(optimizer) is not torch.optim.Adam or len(optimizer.param_groups) != 1:
+        return None
+    group = optimizer.param_groups[0]
+    params = list(group["params"])
+    if (not group["fused"] or group["amsgrad"] or group["maximize"] or group["capturable"]
+            or group["differentiable"] or torch.is_tensor(group["lr"])
+            or any(p.device.type != "cpu" or len(optimizer.state[p]) == 0 for p in params)
+            or len({p.dtype for p in params}) != 1):
+        return None
+    states = [optimizer.state[p] for p in params]
+    exp_avgs, exp_avg_sqs, steps = ([s[k] for s in states] for k in ("exp_avg", "exp_avg_sq", "step"))
+    beta1, beta2 = (float(b) for b in group["betas"])
+    lr, eps, weight_decay = group["lr"], group["eps"], group["weight_decay"]
+
+    @torch.no_grad()
+    def step() -> None:
+        grads = [p.grad for p in params]
+        if any(g is None for g in grads):
+            optimizer.step()
+            return
+        torch._foreach_add_(steps, 1)
+        torch._fused_adam_(params, grads, exp_avgs, exp_avg_sqs, [], steps, amsgrad=False, lr=lr, beta1=beta1,
+                           beta2=beta2, weight_decay=weight_decay, eps=eps, maximize=False,
+                           grad_scale=None, found_inf=None)
+
+    return step
 
 
 class FastPPO(PPO):
@@ -84,13 +133,15 @@ class FastPPO(PPO):
         size = len(data["advantages"])
         logs: dict[str, list[torch.Tensor]] = {"pg": [], "clip": [], "value": [], "entropy": [], "kl": []}
 
+        optimizer_step = direct_fused_adam_step(policy.optimizer) or policy.optimizer.step
         for _ in range(self.n_epochs):
             del logs["kl"][:]
             indices = torch.from_numpy(np.random.permutation(size))  # the permutation RolloutBuffer.get draws
+            shuffled = {name: tensor[indices] for name, tensor in data.items()}  # minibatches are slices of it
             for start in range(0, size, self.batch_size):
-                batch = indices[start:start + self.batch_size]
-                obs, actions = data["observations"][batch], data["actions"][batch]
-                old_log_prob, advantages = data["log_probs"][batch], data["advantages"][batch]
+                batch = slice(start, start + self.batch_size)
+                obs, actions = shuffled["observations"][batch], shuffled["actions"][batch]
+                old_log_prob, advantages = shuffled["log_probs"][batch], shuffled["advantages"][batch]
                 features = obs.float().flatten(1)  # preprocess_obs (Box: a float cast), FlattenExtractor
                 latent_pi = mlp_forward(extractor.policy_net, features)
                 latent_vf = mlp_forward(extractor.value_net, features)
@@ -106,7 +157,7 @@ class FastPPO(PPO):
                 policy_loss_1 = advantages * ratio
                 policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
                 policy_loss = -torch.min(policy_loss_1, policy_loss_2).mean()
-                value_loss = F.mse_loss(data["returns"][batch], values)
+                value_loss = F.mse_loss(shuffled["returns"][batch], values)
                 entropy_loss = -torch.mean(entropy)
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
                 with torch.no_grad():
@@ -119,8 +170,8 @@ class FastPPO(PPO):
                 for p in params:  # optimizer.zero_grad(set_to_none=True)
                     p.grad = None
                 loss.backward()
-                torch.nn.utils.clip_grad_norm_(clipped_params, self.max_grad_norm)
-                policy.optimizer.step()
+                clip_grad_norm(clipped_params, self.max_grad_norm)
+                optimizer_step()
             self._n_updates += 1
 
         def mean(name: str) -> float:  # SB3 averages the per-minibatch float32 values as Python floats
