@@ -17,6 +17,15 @@ imitator states seen so far (updated after each rollout; the first rollout uses 
 unit like the original's raw one: an imitator whose states barely move is seen as barely moving,
 not blown up to the expert's size.
 
+Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
+which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
+exactly the expert episode's GW distance (tests/test_gwil.py), and a policy that stands and sways
+a little, or stands while its exploration noise scatters the action block, is coupled as a
+full-size gait (the PPO standing policies scored GW 0.02-0.06 against the expert's own 0.017).
+`expert_max` divides the imitator's distances by the expert trajectory's largest distance
+instead (each side in its own unit, above), so how far a policy moves counts: the shrunk
+episode is then ~10x as far as the expert's. `episode_max` (the original's) stays selectable.
+
 Raw step reward: the step's share of the GW distance, c_i = sum_j T_ij sum_kl (Da_ik - De_jl)^2
 T_kl, as g_i = -n c_i (the paper's Eq. 5 times n: an episode's mean raw reward is minus its GW
 distance, whatever its length).
@@ -91,10 +100,11 @@ from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 
 
-def normalised_distances(points: np.ndarray) -> np.ndarray:
-    """Euclidean distances within one domain, divided by their maximum (all-zero stays zero)."""
+def normalised_distances(points: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Euclidean distances within one domain, divided by `scale`, or by their own maximum (all-zero
+    stays zero)."""
     d = cdist(points, points)
-    top = d.max()
+    top = d.max() if scale is None else scale
     return d / top if top > 0 else d
 
 
@@ -129,11 +139,13 @@ def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: fl
     return np.hstack(blocks)
 
 
-def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int) -> tuple[np.ndarray, float]:
-    """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance."""
+def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int,
+               scale: float | None = None) -> tuple[np.ndarray, float]:
+    """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance;
+    `scale`: what the episode's distances are divided by (None: their own maximum)."""
     stride = stride_for(len(points), max_points)
     kept = points[::stride]
-    da = normalised_distances(kept)
+    da = normalised_distances(kept, scale)
     coupling = gw_coupling(da, expert_distances)
     costs = gw_step_costs(da, expert_distances, coupling)
     return np.repeat(-len(kept) * costs, stride)[:len(points)], float(costs.sum())
@@ -184,6 +196,7 @@ class GwilSettings:
     reward_buffer: int
     sac: SacSettings
     ppo: LearnerSettings
+    distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's
 
 
 class GwilRewardModel:
@@ -200,14 +213,19 @@ class GwilRewardModel:
         self.action_scale = total_std(expert_actions)
         points = state_action_points(expert_states, expert_actions, total_std(expert_states),
                                      self.action_scale, self.action_weight)
-        self.expert_distances = normalised_distances(points[::stride_for(len(points), cfg["expert_points"])])
+        expert_points = points[::stride_for(len(points), cfg["expert_points"])]
+        self.expert_distances = normalised_distances(expert_points)
+        # expert_max: the imitator's distances in the expert's unit (its largest distance), not each
+        # episode's own: a policy that barely moves is seen as barely moving (docstring, "Scale")
+        self.imitator_scale = (float(cdist(expert_points, expert_points).max())
+                               if cfg.get("distance_scale", "episode_max") == "expert_max" else None)
         reference = None
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
             reference = np.concatenate([gw_rewards(state_action_points(s, a, total_std(expert_states), self.action_scale,
                                                                        self.action_weight),
-                                                   self.expert_distances, self.max_points)[0]
+                                                   self.expert_distances, self.max_points, self.imitator_scale)[0]
                                         for s, a in other_episodes])
         self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference)
         self.state_stats: RunningMeanStd | None = None
@@ -234,7 +252,7 @@ class GwilRewardModel:
             if earlier is not None:
                 states, actions = np.vstack([earlier[0], states]), np.vstack([earlier[1], actions])
             points = state_action_points(states, actions, scale, self.action_scale, self.action_weight)
-            rewards, gw = gw_rewards(points, self.expert_distances, self.max_points)
+            rewards, gw = gw_rewards(points, self.expert_distances, self.max_points, self.imitator_scale)
             raw[rows] = rewards[len(states) - len(rows):]
             gws.append(gw)
             if not batch["dones"][rows[-1]]:

@@ -201,3 +201,20 @@ def test_standardised_by_the_demonstrations_standing_earns_nothing(demos):
         model.update(_episodes_batch(*episodes), 0.0)  # the imitator's steps move nothing
     with pytest.raises(ValueError, match="needs demonstrations"):
         GwilRewardModel(expert.states[:-1], expert.actions, {**CFG, "reward_reference": "demonstrations"})
+
+
+def test_in_the_experts_unit_a_shrunk_motion_is_far_from_the_expert(demos):
+    """Divided by its own maximum distance, an episode doing the expert's motion at a tenth of its
+    size is the expert episode to GW (the same distance exactly: a policy that barely sways along
+    the expert's orbit scores as the expert); in the expert trajectory's unit (`distance_scale:
+    expert_max`) it is ~10x as far (measured 9.9x): how far a policy moves counts."""
+    reference, expert = demos["none"].episodes
+    states, actions = expert.states[:-1], expert.actions
+    centre = states.mean(0)
+    shrunk = (centre + 0.1 * (states - centre), 0.1 * actions)
+    ratios = {}
+    for scale in ("episode_max", "expert_max"):
+        model = _model(reference, distance_scale=scale)
+        _, gws, _ = model.raw_rewards(_episodes_batch((states, actions), shrunk))
+        ratios[scale] = gws[1] / gws[0]
+    assert ratios["episode_max"] == pytest.approx(1.0, abs=1e-9) and ratios["expert_max"] > 5, ratios
