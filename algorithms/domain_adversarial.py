@@ -32,6 +32,7 @@ SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 InputScaling = Literal["global", "per_buffer", "fixed"]
 PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated"]
+NoiseDiscInput = Literal["states", "pairs"]
 Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
@@ -62,6 +63,9 @@ class DomainAdversarialSettings:
     anchor: Anchor
     snapshot_rounds: tuple[int, ...]
     ppo: LearnerSettings
+    # what D_n sees: each z (the paper's D_n(z)), or D_p's own input (z_t, z_{t+1}), so that the
+    # domain confusion covers every feature D_p can use (docs/dida.md)
+    noise_disc_input: NoiseDiscInput = "states"
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -101,7 +105,8 @@ class DomainAdversarialRewardModel:
         embedding_dim = cfg["embedding_dim"]
         self.encoder = mlp(obs_dim, cfg["encoder_hidden"], embedding_dim)
         self.policy_disc = Discriminator(2 * embedding_dim, cfg["disc_hidden"])
-        self.noise_disc = Discriminator(embedding_dim, cfg["disc_hidden"])
+        self.noise_pairs = cfg.get("noise_disc_input", "states") == "pairs"
+        self.noise_disc = Discriminator(embedding_dim * (2 if self.noise_pairs else 1), cfg["disc_hidden"])
         self.opt_main = torch.optim.Adam([*self.encoder.parameters(), *self.policy_disc.parameters()],
                                          lr=cfg["learning_rate"])
         self.opt_noise = torch.optim.Adam(self.noise_disc.parameters(), lr=cfg["learning_rate"])
@@ -172,6 +177,9 @@ class DomainAdversarialRewardModel:
             return [self.embed(s if sel is None else s[sel], d) for s, d in zip(states, domains)]
 
         def noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2):
+            if self.noise_pairs:  # one row per transition: 1/3 imitator, as with single states
+                z = torch.cat([torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2))])
+                return z, torch.cat([torch.zeros(len(z_i)), torch.ones(2 * len(z_e))])
             z = torch.cat([z_i, z_i2, z_e, z_e2, z_a, z_a2])
             labels = torch.cat([torch.zeros(2 * len(z_i)), torch.ones(4 * len(z_e))])
             return z, labels
@@ -210,7 +218,7 @@ class DomainAdversarialRewardModel:
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
             h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
             with torch.no_grad():
-                p_noisy = torch.sigmoid(self.noise_disc(z_i))
+                p_noisy = torch.sigmoid(self.noise_disc(h_i if self.noise_pairs else z_i))
             p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
             h_mix, chosen, positions = das_mix(h_a, h_i, p_das, alpha, self.generator, return_positions=True)
             e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
@@ -236,7 +244,7 @@ class DomainAdversarialRewardModel:
                 anchor_rows += int((~from_imitator).sum())
 
         if self.snapshot_dir is not None and self.round in cfg["snapshot_rounds"]:
-            self._snapshot(z_i, z_e, z_a, p_noisy, p_das, chosen)
+            self._snapshot(z_i, (z_e, z_e2), (z_a, z_a2), p_noisy, p_das, chosen)
         with torch.no_grad():
             norm = lambda z: float(z.norm(dim=-1).mean())
             norm_ratio = norm(fresh[0]) / max(norm(fresh[2]), 1e-12)
@@ -254,14 +262,16 @@ class DomainAdversarialRewardModel:
                 "embedding_norm_ratio": norm_ratio,
                 "imitator_p_noisy_mean": float(p_noisy.mean())}
 
-    def _snapshot(self, z_i, z_e, z_a, p_noisy_i, p_das, chosen) -> None:
+    def _snapshot(self, z_i, expert_pairs, anchor_pairs, p_noisy_i, p_das, chosen) -> None:
         """Embeddings of the three buffers with D_n's p(noisy), for the t-SNE and DAS figures."""
         k = SNAPSHOT_SAMPLES
+        (z_e, z_e2), (z_a, z_a2) = expert_pairs, anchor_pairs
+        noise_input = lambda z, z2: torch.cat([z[:k], z2[:k]], dim=-1) if self.noise_pairs else z[:k]
         with torch.no_grad():
             arrays = {"z_imitator": z_i[:k], "z_expert": z_e[:k], "z_anchor": z_a[:k],
                       "p_noisy_imitator": p_noisy_i[:k],
-                      "p_noisy_expert": torch.sigmoid(self.noise_disc(z_e[:k])),
-                      "p_noisy_anchor": torch.sigmoid(self.noise_disc(z_a[:k])),
+                      "p_noisy_expert": torch.sigmoid(self.noise_disc(noise_input(z_e, z_e2))),
+                      "p_noisy_anchor": torch.sigmoid(self.noise_disc(noise_input(z_a, z_a2))),
                       "p_das_sorted": (p_das if p_das is not None else torch.full_like(p_noisy_i, 1 / len(p_noisy_i))).sort(descending=True).values}
         self.snapshot_dir.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(self.snapshot_dir / f"round_{self.round:05d}.npz",

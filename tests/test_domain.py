@@ -72,9 +72,11 @@ def test_das_draws_follow_p_das():
     assert stats.chisquare(counts, np.full(5, 4000.0)).pvalue < 1e-12
 
 
-def test_the_labels_of_both_discriminators():
+@pytest.mark.parametrize("noise_input", ["states", "pairs"])
+def test_the_labels_of_both_discriminators(noise_input):
     """Imitator states far from the noisy expert's: D_n must call expert and anchor noisy (1) and
-    the imitator pure (0); D_p must score expert pairs above imitator and anchor pairs."""
+    the imitator pure (0), on single embeddings or on D_p's pairs; D_p must score expert pairs
+    above imitator and anchor pairs."""
     rng = np.random.default_rng(0)
     obs = rng.normal(3.0, 0.5, size=(600, 4))
     expert = {"observations": obs, "next_observations": obs + 0.1, "actions": np.zeros((600, 1))}
@@ -84,14 +86,18 @@ def test_the_labels_of_both_discriminators():
     cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "lambda0": 0.0,
            "encoder_hidden": [32], "disc_hidden": [32], "learning_rate": 3e-3,
            "policy_updates_per_round": 1, "policy_minibatch_size": 256,  # one full-batch step, for time
-           "embedding_dim": 4}
+           "embedding_dim": 4, "noise_disc_input": noise_input}
     model = DomainAdversarialRewardModel(expert, anchor, cfg, seed=0)
     for _ in range(60):
         stats_ = model.update(imitator, progress=0.0)
     with torch.no_grad():
-        p = lambda s: torch.sigmoid(model.noise_disc(model.embed(torch.as_tensor(s, dtype=torch.float32)))).mean()
-        assert p(expert["observations"]) > 0.9 and p(anchor["observations"]) > 0.9
-        assert p(imitator["observations"]) < 0.1
+        def p(buffer):  # mean P(noisy) D_n gives the buffer's rows
+            s, s2 = (torch.as_tensor(buffer[k], dtype=torch.float32) for k in ("observations", "next_observations"))
+            z = torch.cat([model.embed(s), model.embed(s2)], dim=-1) if noise_input == "pairs" else model.embed(s)
+            return torch.sigmoid(model.noise_disc(z)).mean()
+        assert model.noise_disc.net[0].in_features == (8 if noise_input == "pairs" else 4)
+        assert p(expert) > 0.9 and p(anchor) > 0.9
+        assert p(imitator) < 0.1
     assert stats_["p_acc"] > 0.95
     r_e, r_a, r_i = (model.rewards(b).mean() for b in (expert, anchor, imitator))
     assert r_e > r_a and r_e > r_i
