@@ -62,16 +62,17 @@ def clip_grad_norm(params: list[nn.Parameter], max_norm: float) -> None:
 
 def direct_fused_adam_step(optimizer: torch.optim.Optimizer) -> Callable[[], None] | None:
     """For a fused CPU Adam whose state exists (one parameter group, no amsgrad, maximize,
-    capturable or differentiable), a function doing what its `step()` does (the steps counted up,
-    then the one fused kernel over all parameters), without the per-call wrappers, hooks and
-    regrouping; None where that does not apply (then `optimizer.step` is used). A parameter
+    capturable, differentiable or decoupled weight decay), a function doing what its `step()`
+    does (the steps counted up, then the one fused kernel over all parameters), without the
+    per-call wrappers, hooks and regrouping; None where that does not apply (then `optimizer.step` is used). A parameter
     without a gradient falls back to `optimizer.step()` for that step."""
     if type(optimizer) is not torch.optim.Adam or len(optimizer.param_groups) != 1:
         return None
     group = optimizer.param_groups[0]
     params = list(group["params"])
     if (not group["fused"] or group["amsgrad"] or group["maximize"] or group["capturable"]
-            or group["differentiable"] or torch.is_tensor(group["lr"])
+            or group["differentiable"] or group.get("decoupled_weight_decay", False)
+            or torch.is_tensor(group["lr"])
             or any(p.device.type != "cpu" or len(optimizer.state[p]) == 0 for p in params)
             or len({p.dtype for p in params}) != 1):
         return None
