@@ -45,12 +45,12 @@ def test_clean_and_noisy_expert_embeddings_have_the_same_scale_at_round_1(seed):
     assert 0.5 < stats["embedding_norm_ratio"] < 2.0
 
 
-ORACLE_ROUNDS = 40
+ORACLE_ROUNDS = 25  # measured: p_acc reaches 0.67 at round 9 (seed 0) and 18 (seed 1)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
-    """The clean expert's own transitions as the imitator under shuffle: within rounds 11-40
+    """The clean expert's own transitions as the imitator under shuffle: within rounds 11-25
     (D_n trained for 10 rounds first) p_acc comes down to <= 0.8 (the first runs: 0.88-1.00 over
     those rounds, alpha at 0.01-0.05)."""
     res = run_probe("hopper", "shuffle", seed, "expert", ORACLE_ROUNDS)
@@ -58,7 +58,9 @@ def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
     assert min(p_acc) <= 0.8, p_acc
 
 
-RANKING_ROUNDS = 40
+# rounds of the probe per noise; measured without noise: AUC 0.97 / 0.98 at round 10, 0.999 at 15
+# (seeds 0 / 1), so the sanity condition stops at 15
+RANKING_ROUNDS = {"shuffle": 40, "none": 15}
 
 
 @pytest.mark.parametrize("noise,threshold", [("shuffle", 0.7), ("none", 0.9)])
@@ -68,8 +70,9 @@ def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, thr
     transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle; 8
     G_f + D_p and 5 D_n steps per round: 0.37 / 0.52 at round 40, expected to fail until the
     reward model took 4x the steps per round)."""
-    res = run_probe("hopper", noise, seed, "random", RANKING_ROUNDS, (RANKING_ROUNDS,))
-    assert res["auc"][RANKING_ROUNDS] > threshold
+    rounds = RANKING_ROUNDS[noise]
+    res = run_probe("hopper", noise, seed, "random", rounds, (rounds,))
+    assert res["auc"][rounds] > threshold
 
 
 def toy_model(cfg_overrides, seed=0):
