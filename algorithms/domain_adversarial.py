@@ -31,7 +31,7 @@ SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 
 InputScaling = Literal["global", "per_buffer", "fixed"]
 PAccTiming = Literal["before_update", "after_update"]
-AdversarialNoiseDisc = Literal["previous", "updated"]
+AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
 Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
@@ -212,7 +212,10 @@ class DomainAdversarialRewardModel:
         lam = domain_weight(cfg["lambda0"], progress)
 
         # 3. D_p and G_f, K minibatch steps: L_p on (Z~_E vs Z_mix) + L_n through the gradient
-        #    reversal layer, against D_n after (`updated`) or before (`previous`) its update
+        #    reversal layer, against D_n after (`updated`) or before (`previous`) its update, or
+        #    (`joint`, as DANN trains) against the live D_n, which learns from each of these steps
+        #    too, so G_f cannot escape it by moving the domain within a round
+        joint = setting(cfg, "adversarial_noise_disc") == "joint"
         imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
         for sel in self._minibatches(n):
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
@@ -231,9 +234,13 @@ class DomainAdversarialRewardModel:
             adversarial_noise_loss = F.binary_cross_entropy_with_logits(
                 adversary(reverse_gradient(z_all, lam)), labels_mb)
             self.opt_main.zero_grad()
+            self.opt_noise.zero_grad()
             (policy_loss + penalty + adversarial_noise_loss).backward()
             self.opt_main.step()
             self.policy_steps += 1
+            if joint:  # D_n's own gradient of L_n (the reversal acts on G_f only)
+                self.opt_noise.step()
+                self.noise_steps += 1
             with torch.no_grad():
                 from_imitator = torch.zeros(len(h_mix), dtype=torch.bool)
                 from_imitator[positions] = True

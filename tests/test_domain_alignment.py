@@ -102,6 +102,19 @@ def test_update_counts_per_round_as_configured(k, m, every, n_disc):
     assert updated == [float(r % every == 0) for r in range(rounds)]
 
 
+def test_joint_noise_disc_also_learns_from_every_encoder_step():
+    """`adversarial_noise_disc: joint` (DANN's form): D_n takes its per-round steps and one more
+    with each G_f + D_p minibatch step, from the same loss the encoder's reversed gradient comes from."""
+    k, n_disc, rounds = 4, 3, 5
+    model, imitator = toy_model({"policy_updates_per_round": k, "policy_minibatch_size": 64,
+                                 "noise_disc_every": 1, "noise_disc_updates": n_disc,
+                                 "adversarial_noise_disc": "joint"})
+    for _ in range(rounds):
+        model.update(imitator, progress=0.5)
+    assert adam_steps(model.opt_main) == {k * rounds}
+    assert adam_steps(model.opt_noise) == {(n_disc + k) * rounds}
+
+
 def test_defaults_follow_the_documented_reading():
     cfg = ALGORITHMS["dida"].config("hopper")
     # four passes over the round's N rows in minibatches of 256, and D_n 4 x the paper's steps
