@@ -234,7 +234,8 @@ class DomainAdversarialRewardModel:
             adversarial_noise_loss = F.binary_cross_entropy_with_logits(
                 adversary(reverse_gradient(z_all, lam)), labels_mb)
             self.opt_main.zero_grad()
-            self.opt_noise.zero_grad()
+            if joint:
+                self.opt_noise.zero_grad()
             (policy_loss + penalty + adversarial_noise_loss).backward()
             self.opt_main.step()
             self.policy_steps += 1
