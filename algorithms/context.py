@@ -28,6 +28,9 @@ class RunContext(Protocol):
     task_action_bounds: tuple[np.ndarray, np.ndarray]
     folder: Path  # the run's folder, for artefacts (embedding snapshots)
     tensorboard_dir: Path
+    # wall seconds spent in named parts of the run, summed (the reward-learning loop adds
+    # `reward_model`; the runner `evaluation`): result.json's `time_split_s`, bench perf's split
+    timings: dict[str, float]
 
     def evaluate(self, act: Act, env_steps: int = 0, updates: int = 0, **diagnostics: float) -> Any: ...
 

@@ -151,18 +151,26 @@ def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int
     return np.repeat(-len(kept) * costs, stride)[:len(points)], float(costs.sum())
 
 
-class RewardStandardiser:
-    """sigmoid((g - mean) / std) with the mean and std of the last `size` raw rewards pushed, or,
-    given `reference` raw rewards (the demonstrations' own), with theirs, fixed."""
+RewardMap = Literal["sigmoid", "softplus"]
+REWARD_MAPS = {"sigmoid": expit, "softplus": lambda z: np.logaddexp(0.0, z)}
 
-    def __init__(self, size: int, reference: np.ndarray | None = None):
+
+class RewardStandardiser:
+    """map((g - mean) / std) with the mean and std of the last `size` raw rewards pushed, or,
+    given `reference` raw rewards (the demonstrations' own), with theirs, fixed; `map` sigmoid
+    (bounded in (0, 1)) or softplus (the adversarial methods' form, unbounded above)."""
+
+    def __init__(self, size: int, reference: np.ndarray | None = None, reward_map: RewardMap = "sigmoid"):
+        if reward_map not in REWARD_MAPS:
+            raise ValueError(f"unknown reward_map {reward_map!r}; valid: {', '.join(REWARD_MAPS)}")
         self.size = size
         self.recent = np.empty(0)
         self.reference = reference
+        self.map = REWARD_MAPS[reward_map]
 
     def __call__(self, raw: np.ndarray) -> np.ndarray:
         reference = self.reference if self.reference is not None else self.recent if len(self.recent) else raw
-        return expit((raw - reference.mean()) / (reference.std() + 1e-8))
+        return self.map((raw - reference.mean()) / (reference.std() + 1e-8))
 
     def push(self, raw: np.ndarray) -> None:
         self.recent = np.concatenate([self.recent, raw])[-self.size:]
@@ -197,6 +205,7 @@ class GwilSettings:
     sac: SacSettings
     ppo: LearnerSettings
     distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's
+    reward_map: RewardMap = "sigmoid"  # what the standardised reward z passes through (docstring)
 
 
 class GwilRewardModel:
@@ -227,7 +236,7 @@ class GwilRewardModel:
                                                                        self.action_weight),
                                                    self.expert_distances, self.max_points, self.imitator_scale)[0]
                                         for s, a in other_episodes])
-        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference)
+        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}

@@ -22,9 +22,9 @@ SAC_KEYS = ("learning_rate", "buffer_size", "batch_size", "tau", "gamma", "ent_c
 
 
 class EpisodeRelabelCallback(BaseCallback):
-    def __init__(self, reward_model: RewardModel, budget: int, schedule: EvalSchedule):
+    def __init__(self, reward_model: RewardModel, budget: int, schedule: EvalSchedule, timings: dict[str, float]):
         super().__init__()
-        self.reward_model, self.budget, self.schedule = reward_model, budget, schedule
+        self.reward_model, self.budget, self.schedule, self.timings = reward_model, budget, schedule, timings
         self.start = 0
         self.diagnostics: dict[str, float] = {}
 
@@ -43,7 +43,8 @@ class EpisodeRelabelCallback(BaseCallback):
                    "next_observations": buffer.next_observations[rows, 0],
                    "true_rewards": buffer.rewards[rows, 0].astype(np.float64),
                    "dones": buffer.dones[rows, 0].astype(bool), "segment_ids": np.zeros(n, dtype=np.int64)}
-        learned, diagnostics = relabel_and_learn(self.reward_model, episode, self.num_timesteps, self.budget)
+        learned, diagnostics = relabel_and_learn(self.reward_model, episode, self.num_timesteps, self.budget,
+                                                 self.timings)
         buffer.rewards[rows, 0] = learned
         self.diagnostics = {**diagnostics, "train_true_return": float(episode["true_rewards"].sum()),
                             "episode_length": float(n)}
@@ -65,7 +66,8 @@ def train_gwil_sac(ctx: RunContext, reward_model: RewardModel) -> None:
     def on_eval(env_steps: int, diagnostics: dict) -> None:
         ctx.evaluate(act, env_steps=env_steps, **diagnostics)
 
-    callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(sorted(ctx.eval_points), on_eval))
+    callback = EpisodeRelabelCallback(reward_model, ctx.budget, EvalSchedule(sorted(ctx.eval_points), on_eval),
+                                      ctx.timings)
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.schedule.evaluate_due(model.num_timesteps, callback.diagnostics, final=True)
     ctx.finish(act, from_sac(model))

@@ -132,9 +132,11 @@ PREVIOUS_SETTING = {"ppo": {"n_envs": 1, "n_steps": 2048, "batch_size": 64, "lea
                     "side_by_side_eval": False}
 
 
-def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset: str, baseline: bool) -> float:
-    """Wall seconds of one complete run (`run_one`, evaluation included) on one thread; `steps`
-    None: the preset's budget (what an offline method is timed at)."""
+def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset: str,
+                      baseline: bool) -> tuple[float, dict[str, float]]:
+    """Wall seconds of one complete run (`run_one`, evaluation included) on one thread, and its
+    time split (seconds in the reward model and in evaluation); `steps` None: the preset's budget
+    (what an offline method is timed at)."""
     spec = make_spec(algo, env, noise, 0, preset, steps=steps)
     if baseline:
         spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
@@ -146,7 +148,7 @@ def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset
         elapsed = time.perf_counter() - start
     if result["status"] != "ok":
         raise RuntimeError(f"{algo} failed during bench perf: {result['error']}")
-    return elapsed
+    return elapsed, result["time_split_s"]
 
 
 def warm_up(env: str) -> None:
@@ -159,7 +161,9 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
                        baseline: bool) -> dict[str, dict[str, float]]:
     """Per method (and per method under the previous setting): wall seconds, budget units per
     core-second, ratio to the raw env, core-seconds per 100k env steps (per 1k updates offline),
-    and the speed-up over the baseline."""
+    the seconds spent in the reward model and in evaluation, and the speed-up over the baseline,
+    whole and without the reward model's seconds (which the learner setting does not change, so
+    they bound a method's whole-run speed-up: docs/tuning.md)."""
     torch.set_num_threads(1)
     warm_up(env)
     raw = raw_env_steps_per_s(env, 20_000)
@@ -169,15 +173,19 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
         budget = get_preset(preset).offline_updates if offline else steps
         settings = [("", False)] + ([("@baseline", True)] if baseline and not offline else [])
         for suffix, previous in settings:
-            wall = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous)
-            row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps"}
+            wall, split = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous)
+            row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps",
+                   "reward_model_s": split.get("reward_model", 0.0), "evaluation_s": split.get("evaluation", 0.0)}
             if offline:
                 row["core_s_per_1k_updates"] = wall * 1_000 / budget
             else:
                 row.update(ratio_to_env=budget / wall / raw, core_s_per_100k=wall * 100_000 / budget)
             rows[algo + suffix] = row
         if baseline and not offline:
-            rows[algo]["speedup"] = rows[algo + "@baseline"]["wall_s"] / rows[algo]["wall_s"]
+            new, old = rows[algo], rows[algo + "@baseline"]
+            new["speedup"] = old["wall_s"] / new["wall_s"]
+            new["speedup_outside_reward_model"] = ((old["wall_s"] - old["reward_model_s"])
+                                                   / (new["wall_s"] - new["reward_model_s"]))
     if "ppo" in rows:  # PPO on the true reward through the core: the whole-run bare-PPO reference
         for name, row in rows.items():
             if row.get("unit") == "env_steps":

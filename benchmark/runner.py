@@ -65,6 +65,7 @@ class RunContext:
         self._log = open(folder / "log.txt", "a", buffering=1)
         self._tb = None
         self.final: dict[str, float] | None = None
+        self.timings: dict[str, float] = {}  # seconds per part of the run (algorithms/context.py)
         self.progress = Progress(spec.title, spec.budget, spec.budget_unit)
 
     @property
@@ -90,7 +91,7 @@ class RunContext:
                  **diagnostics: float) -> dict[str, float]:
         """One point of the learning curve: evaluate `act` and record it with the diagnostics."""
         seed = EVAL_SEED + 1000 * self.spec.seed
-        result = evaluate(act, self.task, self.spec.eval_episodes, seed, self.side_by_side_eval)
+        result = self._timed_evaluation(act, self.spec.eval_episodes, seed)
         row = {"env_steps": env_steps, "updates": updates, "return_mean": result["return_mean"],
                "return_std": result["return_std"], "length_mean": result["length_mean"],
                "forward_displacement": result["forward_displacement"],
@@ -115,8 +116,7 @@ class RunContext:
         """The final result: the trained policy evaluated on more episodes, on unseen start states.
         `policy`, the same policy as a pickle-free snapshot, is saved beside the result for
         `bench eval`, once it is checked to act exactly as `act` on the demonstrations' states."""
-        self.final = evaluate(act, self.task, self.spec.final_eval_episodes,
-                              FINAL_EVAL_SEED + 1000 * self.spec.seed, self.side_by_side_eval)
+        self.final = self._timed_evaluation(act, self.spec.final_eval_episodes, FINAL_EVAL_SEED + 1000 * self.spec.seed)
         if not math.isfinite(self.final["return_mean"]):
             raise NonFiniteError("non-finite final return")
         if policy is not None:
@@ -125,6 +125,12 @@ class RunContext:
                 policy.save(self.folder)
             else:
                 self.log("final policy not saved: its snapshot does not act exactly as the trained policy")
+
+    def _timed_evaluation(self, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int) -> dict[str, float]:
+        start = time.perf_counter()
+        result = evaluate(act, self.task, episodes, seed, self.side_by_side_eval)
+        self.timings["evaluation"] = self.timings.get("evaluation", 0.0) + time.perf_counter() - start
+        return result
 
     def _write_metrics(self) -> None:
         keys = list(dict.fromkeys(k for row in self.rows for k in row))
@@ -187,6 +193,8 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
         if ctx is not None:
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
+    if result["status"] == "ok":  # where the wall time went: reward model, evaluation (bench perf --whole-run)
+        result["time_split_s"] = {k: round(v, 2) for k, v in sorted(ctx.timings.items())}
     write_json(staging / RESULT, result)
     return publish_run(staging, run_dir(out_dir, spec.run_id), result)
 

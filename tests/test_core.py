@@ -29,7 +29,8 @@ def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     bare.learn(512)
     recorder, norm = make_vec_env(task, 1, seed=3)
     looped = make_ppo(norm, cfg, seed=3)
-    callback = RewardLearningCallback(TrueReward(), recorder, 512, EvalSchedule([], lambda *a: None), scaler=None)
+    callback = RewardLearningCallback(TrueReward(), recorder, 512, EvalSchedule([], lambda *a: None), scaler=None,
+                                      timings={})
     looped.learn(512, callback=callback)
     for (k, a), (_, b) in zip(bare.policy.state_dict().items(), looped.policy.state_dict().items()):
         torch.testing.assert_close(a, b, rtol=0, atol=0, msg=k)

@@ -31,7 +31,12 @@ def test_whole_run_times_complete_runs_beside_the_previous_setting(tiny_root):
         assert abs(row["steps_per_s"] - 2048 / row["wall_s"]) < 1e-6
         assert abs(row["ratio_to_env"] - row["steps_per_s"] / raw) < 1e-9
         assert abs(row["core_s_per_100k"] - row["wall_s"] * 100_000 / 2048) < 1e-6
-    assert abs(rows["gail"]["speedup"] - rows["gail@baseline"]["wall_s"] / rows["gail"]["wall_s"]) < 1e-9
+        assert 0 < row["reward_model_s"] < row["wall_s"] and 0 < row["evaluation_s"] < row["wall_s"]
+        assert row["reward_model_s"] + row["evaluation_s"] < row["wall_s"]
+    new, old = rows["gail"], rows["gail@baseline"]
+    assert abs(new["speedup"] - old["wall_s"] / new["wall_s"]) < 1e-9
+    assert abs(new["speedup_outside_reward_model"] - (old["wall_s"] - old["reward_model_s"])
+               / (new["wall_s"] - new["reward_model_s"])) < 1e-9
 
 
 def test_baseline_needs_whole_run(tiny_root):

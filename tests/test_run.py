@@ -190,7 +190,8 @@ def test_same_spec_same_result(tiny_root, use_root, tmp_path):
     for name in ("a", "b"):
         assert run_sweep([spec], tmp_path / name, workers=1) == 0
     ra, rb = (json.loads((tmp_path / n / "runs" / spec.run_id / "result.json").read_text()) for n in "ab")
-    ra.pop("wall_s"), rb.pop("wall_s")
+    for r in (ra, rb):
+        r.pop("wall_s"), r.pop("time_split_s")
     assert ra == rb
     ma, mb = ((tmp_path / n / "runs" / spec.run_id / "metrics.csv").read_text() for n in "ab")
     assert ma == mb

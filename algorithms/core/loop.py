@@ -8,6 +8,7 @@ advantages recomputed; then PPO's own update on the relabelled buffer.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any, Callable, Literal, get_args
 
@@ -153,13 +154,16 @@ class EvalSchedule:
 
 
 def relabel_and_learn(reward_model: RewardModel, batch: dict[str, np.ndarray], env_steps: int,
-                      budget: int) -> tuple[np.ndarray, dict[str, float]]:
+                      budget: int, timings: dict[str, float]) -> tuple[np.ndarray, dict[str, float]]:
     """The reward model's two calls on one batch, the same for every learner: its rewards (which
-    the policy then trains on), then its own update; returns the rewards and the diagnostics."""
+    the policy then trains on), then its own update; returns the rewards and the diagnostics.
+    Their wall seconds are added to `timings["reward_model"]` (the run's time split)."""
+    start = time.perf_counter()
     learned = np.asarray(reward_model.rewards(batch), dtype=np.float64)
     if not np.isfinite(learned).all():
         raise NonFiniteError(f"non-finite learned reward at env step {env_steps}")
     update = reward_model.update(batch, progress=min(1.0, env_steps / budget))
+    timings["reward_model"] = timings.get("reward_model", 0.0) + time.perf_counter() - start
     return learned, {**update, "learned_reward_mean": float(learned.mean())}
 
 
@@ -167,9 +171,9 @@ class RewardLearningCallback(BaseCallback):
     """Relabels each rollout with the reward model, updates it, and samples the learning curve."""
 
     def __init__(self, reward_model: RewardModel, recorder: TransitionRecorder, budget: int,
-                 schedule: EvalSchedule, scaler: ReturnScaler | None):
+                 schedule: EvalSchedule, scaler: ReturnScaler | None, timings: dict[str, float]):
         super().__init__()
-        self.reward_model, self.recorder = reward_model, recorder
+        self.reward_model, self.recorder, self.timings = reward_model, recorder, timings
         self.budget, self.scaler, self.schedule = budget, scaler, schedule
         self.diagnostics: dict[str, float] = {}
 
@@ -190,7 +194,8 @@ class RewardLearningCallback(BaseCallback):
         rollout["segment_ids"] = segment_ids(rollout["dones"])
         rollout["env_ids"] = np.broadcast_to(np.arange(n_envs), (n_steps, n_envs))
         flat = {k: v.reshape(n_steps * n_envs, *v.shape[2:]) for k, v in rollout.items()}
-        learned, diagnostics = relabel_and_learn(self.reward_model, flat, self.num_timesteps, self.budget)
+        learned, diagnostics = relabel_and_learn(self.reward_model, flat, self.num_timesteps, self.budget,
+                                                 self.timings)
         learned = learned.reshape(n_steps, n_envs)
         rewards = self.scaler(learned, rollout["dones"]) if self.scaler else learned
         # SB3 stored true reward + gamma * V(final state) at truncated steps (computed with the
@@ -229,7 +234,7 @@ def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_clas
 
     scaler = ReturnScaler(cfg["n_envs"], cfg["gamma"]) if cfg["normalize_reward"] else None
     callback = RewardLearningCallback(reward_model, recorder, ctx.budget,
-                                      EvalSchedule(sorted(ctx.eval_points), on_eval), scaler)
+                                      EvalSchedule(sorted(ctx.eval_points), on_eval), scaler, ctx.timings)
     model.learn(total_timesteps=ctx.budget, callback=callback)
     callback.evaluate_due(final=True)
     ctx.finish(act, from_ppo(model, norm))
