@@ -53,6 +53,23 @@ def test_the_direct_adam_step_applies_to_the_shared_setting_only():
     assert direct_fused_adam_step(fresh.policy.optimizer) is None  # no state yet: step() creates it
 
 
+def test_the_deterministic_action_is_sb3s_predict_bit_for_bit():
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    model = _trained(cfg, 128, stock=False)
+    rng = np.random.default_rng(0)
+    for gain in (1.0, 1000.0):  # 1000: most actions beyond the action space, clipped
+        with torch.no_grad():
+            model.policy.action_net.weight.mul_(gain)
+        for obs in (rng.normal(size=(7, 11)), rng.normal(scale=3, size=(64, 11)).astype(np.float32), np.zeros((1, 11))):
+            np.testing.assert_array_equal(model.predict_deterministic(obs), model.predict(obs, deterministic=True)[0])
+    assert (np.abs(model.predict_deterministic(rng.normal(size=(64, 11)))) == 1).any()
+    calls, predict = [], model.predict
+    model.predict = lambda *args, **kwargs: (calls.append(1), predict(*args, **kwargs))[1]
+    with stock_sb3():  # the baseline times SB3's own predict
+        np.testing.assert_array_equal(model.predict_deterministic(obs), predict(obs, deterministic=True)[0])
+    assert calls == [1]
+
+
 def test_settings_outside_the_fast_path_use_sb3s_update(monkeypatch):
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     _, norm = make_vec_env(_short_hopper(), 2, seed=0)

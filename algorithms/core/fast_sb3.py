@@ -120,6 +120,21 @@ class FastPPO(PPO):
             tensors[name] = tensors[name].flatten()
         return tensors
 
+    def predict_deterministic(self, observations: np.ndarray) -> np.ndarray:
+        """`predict(observations, deterministic=True)[0]` for a batch (n, obs_dim): the same numbers
+        (the Gaussian's mean, clipped to the action space) without SB3's per-call switch of every
+        module's training mode, its shape checks and its distribution object. Evaluation calls this
+        once per env step (tests/test_fast_sb3.py compares it with `predict` bit for bit)."""
+        if not self._fast_path_applies():
+            return self.predict(observations, deterministic=True)[0]
+        policy = self.policy
+        with torch.no_grad():
+            features = torch.as_tensor(observations).float().flatten(1)  # obs_to_tensor, preprocess_obs
+            mean_actions = F.linear(mlp_forward(policy.mlp_extractor.policy_net, features),
+                                    policy.action_net.weight, policy.action_net.bias)
+        actions = mean_actions.numpy().reshape((-1, *self.action_space.shape))
+        return np.clip(actions, self.action_space.low, self.action_space.high)
+
     def train(self) -> None:
         if not self._fast_path_applies():
             return super().train()

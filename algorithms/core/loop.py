@@ -212,7 +212,7 @@ class RewardLearningCallback(BaseCallback):
             self.logger.record(f"reward_model/{key}", value)
 
 
-def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_class: type[PPO] = FastPPO,
+def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_class: type[FastPPO] = FastPPO,
                             warm_start: Callable[[PPO, VecNormalize], None] | None = None) -> None:
     """Train PPO on `reward_model`'s rewards for ctx.budget env steps, evaluating on the way.
 
@@ -227,7 +227,7 @@ def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_clas
         warm_start(model, norm)
 
     def act(obs: np.ndarray) -> np.ndarray:
-        return model.predict(norm.normalize_obs(obs), deterministic=True)[0]
+        return model.predict_deterministic(norm.normalize_obs(obs))
 
     def on_eval(env_steps: int, diagnostics: dict) -> None:
         ctx.evaluate(act, env_steps=env_steps, **diagnostics)

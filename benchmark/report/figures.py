@@ -210,13 +210,17 @@ def ablation_bars(results: Results, out: Path) -> tuple[list[Path], str | None]:
 
 
 def gaussian_scale(results: Results, out: Path) -> tuple[list[Path], str | None]:
+    """Score against the Gaussian noise's sigma, per env and method, for every method run at two
+    or more scales (GAIL for Prop. 4.1; DIDA beside it where the results hold it)."""
     from datasets.noise import parse_noise
 
-    runs = results.runs[results.runs.algo.map(base_method) == "gail"]  # 'gail' or 'gail@quick'
+    runs = results.runs
     gaussian = runs[np.array([parse_noise(n)[0] == "gaussian" for n in runs.noise], dtype=bool)]
-    if gaussian.noise.nunique() < 2:
-        return [], "GAIL against Gaussian scale: fewer than two Gaussian scales of GAIL in the results"
     gaussian = gaussian.assign(sigma=gaussian.noise.map(lambda n: parse_noise(n)[1]["sigma"]))
+    scales = gaussian.groupby("algo").sigma.nunique()
+    gaussian = gaussian[gaussian.algo.isin(scales[scales >= 2].index)]
+    if not (gaussian.algo.map(base_method) == "gail").any():  # 'gail' or 'gail@quick'
+        return [], "GAIL against Gaussian scale: fewer than two Gaussian scales of GAIL in the results"
     fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.2))
     for i, ((env, algo), sub) in enumerate(gaussian.groupby(["env", "algo"])):
         stats = sub.groupby("sigma").normalized_return.agg(["mean", "std", "count"]).reset_index()
@@ -224,7 +228,7 @@ def gaussian_scale(results: Results, out: Path) -> tuple[list[Path], str | None]
                     capsize=2, color=f"C{i}", label=f"{env} {algo} (n={stats['count'].max()} seeds)")
     ax.set_xlabel("Gaussian noise sigma")
     ax.set_ylabel("normalised score")
-    ax.set_title("GAIL under Gaussian noise of growing scale (Prop. 4.1)")
+    ax.set_title("Under Gaussian noise of growing scale (Prop. 4.1)")
     ax.legend(frameon=False)
     return save(fig, out, "gail_gaussian_scale"), None
 
