@@ -33,6 +33,7 @@ InputScaling = Literal["global", "per_buffer", "fixed"]
 PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
+EncoderInput = Literal["shared", "per_domain"]
 Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
@@ -66,6 +67,10 @@ class DomainAdversarialSettings:
     # what D_n sees: each z (the paper's D_n(z)), or D_p's own input (z_t, z_{t+1}), so that the
     # domain confusion covers every feature D_p can use (docs/dida.md)
     noise_disc_input: NoiseDiscInput = "states"
+    # G_f's first (linear) layer: one for both domains (the paper's G_f), or one per domain with
+    # the rest shared, so an affine noise s~ = A s + B can be undone by the noisy domain's layer
+    # alone (W_noisy = W A^-1); both start from the same weights (docs/dida.md)
+    encoder_input: EncoderInput = "shared"
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -104,11 +109,14 @@ class DomainAdversarialRewardModel:
         self.imitator_norm = RunningStandardizer(obs_dim) if self.scaling == "per_buffer" else self.norm
         embedding_dim = cfg["embedding_dim"]
         self.encoder = mlp(obs_dim, cfg["encoder_hidden"], embedding_dim)
+        # per_domain: the noisy domain's own copy of the first layer (self.encoder[0] is the imitator's)
+        self.noisy_input = (copy.deepcopy(self.encoder[0]) if cfg.get("encoder_input", "shared") == "per_domain"
+                            else None)
         self.policy_disc = Discriminator(2 * embedding_dim, cfg["disc_hidden"])
         self.noise_pairs = cfg.get("noise_disc_input", "states") == "pairs"
         self.noise_disc = Discriminator(embedding_dim * (2 if self.noise_pairs else 1), cfg["disc_hidden"])
-        self.opt_main = torch.optim.Adam([*self.encoder.parameters(), *self.policy_disc.parameters()],
-                                         lr=cfg["learning_rate"])
+        encoder_params = [*self.encoder.parameters(), *(self.noisy_input.parameters() if self.noisy_input else [])]
+        self.opt_main = torch.optim.Adam([*encoder_params, *self.policy_disc.parameters()], lr=cfg["learning_rate"])
         self.opt_noise = torch.optim.Adam(self.noise_disc.parameters(), lr=cfg["learning_rate"])
         self.generator = torch.Generator().manual_seed(seed)
         self.snapshot_dir = snapshot_dir
@@ -120,7 +128,11 @@ class DomainAdversarialRewardModel:
         """G_f(s) after the input transform of `domain`: "noisy" (expert, anchor) or "imitator"."""
         if domain not in ("noisy", "imitator"):
             raise ValueError(f"unknown domain {domain!r}; valid: noisy, imitator")
-        return self.encoder(self.norm(states) if domain == "noisy" else self.imitator_norm(states))
+        if domain == "imitator":
+            return self.encoder(self.imitator_norm(states))
+        if self.noisy_input is None:
+            return self.encoder(self.norm(states))
+        return self.encoder[1:](self.noisy_input(self.norm(states)))
 
     def pair(self, s: torch.Tensor, s_next: torch.Tensor, domain: str = "imitator") -> torch.Tensor:
         """h_t = concat(G_f(s_t), G_f(s_{t+1})), D_p's input."""

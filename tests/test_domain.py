@@ -103,6 +103,29 @@ def test_the_labels_of_both_discriminators(noise_input):
     assert r_e > r_a and r_e > r_i
 
 
+def test_a_per_domain_input_layer_starts_shared_and_is_the_noisy_domains_own():
+    """`encoder_input: per_domain`: both domains start with the same first layer; it then learns
+    apart from the imitator's, and the imitator's embeddings (so the rewards) never use it."""
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(300, 4))
+    expert = {"observations": obs, "next_observations": obs + 0.1, "actions": np.zeros((300, 1))}
+    cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 128, "encoder_hidden": [16], "disc_hidden": [16],
+           "embedding_dim": 3, "policy_updates_per_round": 2, "policy_minibatch_size": 64,
+           "encoder_input": "per_domain"}
+    model = DomainAdversarialRewardModel(expert, shuffle_anchor(expert, seed=0), cfg, seed=0)
+    x = torch.as_tensor(obs[:20], dtype=torch.float32)
+    assert torch.equal(model.embed(x, "noisy"), model.encoder(model.norm(x)))
+    imitator = {"observations": rng.normal(size=(300, 4)), "next_observations": rng.normal(size=(300, 4))}
+    for _ in range(3):
+        model.update(imitator, progress=0.5)
+    assert not torch.equal(model.noisy_input.weight, model.encoder[0].weight)
+    rewards = model.rewards(imitator)
+    with torch.no_grad():
+        model.noisy_input.weight.add_(1.0)
+    np.testing.assert_array_equal(model.rewards(imitator), rewards)  # the imitator's path: encoder[0]
+    assert not torch.equal(model.embed(x, "noisy"), model.encoder(model.norm(x)))
+
+
 def test_variants_change_one_setting_each():
     base = ALGORITHMS["dida"].config("hopper")
     assert base["sar"] and base["das"] and base["anchor"] == "shuffle" and base["sar_p"] == pytest.approx(2 / 3)

@@ -2,4 +2,4 @@ description: "DIDA under Gaussian noise of sigma 0.5 and 1.0, where GAIL's score
 algos: [dida]
 envs: [hopper]
 noises: ["gaussian:sigma=0.5", "gaussian:sigma=1"]
-seeds: 2
+seeds: 3
