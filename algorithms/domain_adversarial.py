@@ -71,6 +71,9 @@ class DomainAdversarialSettings:
     # the rest shared, so an affine noise s~ = A s + B can be undone by the noisy domain's layer
     # alone (W_noisy = W A^-1); both start from the same weights (docs/dida.md)
     encoder_input: EncoderInput = "shared"
+    # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
+    # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
+    noise_disc_minibatch_size: int | None = None
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -209,8 +212,11 @@ class DomainAdversarialRewardModel:
         if updated:
             if setting(cfg, "adversarial_noise_disc") == "previous":
                 adversary = copy.deepcopy(self.noise_disc).requires_grad_(False)
+            m = cfg.get("noise_disc_minibatch_size")
             for _ in range(cfg["noise_disc_updates"]):
-                noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_fixed), labels)
+                sel = None if m is None or m >= len(z_fixed) else torch.randperm(len(z_fixed), generator=self.generator)[:m]
+                z_step, labels_step = (z_fixed, labels) if sel is None else (z_fixed[sel], labels[sel])
+                noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_step), labels_step)
                 self.opt_noise.zero_grad()
                 noise_loss.backward()
                 self.opt_noise.step()

@@ -115,6 +115,20 @@ def test_joint_noise_disc_also_learns_from_every_encoder_step():
     assert adam_steps(model.opt_noise) == {(n_disc + k) * rounds}
 
 
+@pytest.mark.parametrize("m,expected", [(None, 6 * 256), (100, 100), (5000, 6 * 256)])
+def test_each_noise_disc_step_fits_its_minibatch(m, expected):
+    """`noise_disc_minibatch_size`: each of D_n's steps sees that many of the round's 6 N embeddings
+    (all of them when unset or larger); p_acc is still measured on all of them."""
+    n_disc = 3
+    model, imitator = toy_model({"noise_disc_updates": n_disc, "noise_disc_minibatch_size": m,
+                                 "policy_updates_per_round": 1, "policy_minibatch_size": 256})
+    rows: list[int] = []
+    model.noise_disc.register_forward_hook(lambda module, args, out: rows.append(len(args[0])) if torch.is_grad_enabled() else None)
+    model.update(imitator, progress=0.5)
+    assert rows[:n_disc] == [expected] * n_disc  # then the adversarial pass of G_f's step (6 x 256)
+    assert adam_steps(model.opt_noise) == {n_disc}
+
+
 def test_defaults_follow_the_documented_reading():
     cfg = ALGORITHMS["dida"].config("hopper")
     # four passes over the round's N rows in minibatches of 256, and D_n 4 x the paper's steps
