@@ -121,6 +121,9 @@ class DomainAdversarialRewardModel:
         encoder_params = [*self.encoder.parameters(), *(self.noisy_input.parameters() if self.noisy_input else [])]
         self.opt_main = torch.optim.Adam([*encoder_params, *self.policy_disc.parameters()], lr=cfg["learning_rate"])
         self.opt_noise = torch.optim.Adam(self.noise_disc.parameters(), lr=cfg["learning_rate"])
+        if cfg.get("noise_disc_minibatch_size") is not None and cfg["noise_disc_minibatch_size"] < 1:
+            raise ValueError(f"noise_disc_minibatch_size must be a positive number of rows or null, "
+                             f"got {cfg['noise_disc_minibatch_size']}")
         self.generator = torch.Generator().manual_seed(seed)
         self.snapshot_dir = snapshot_dir
         self.round = 0

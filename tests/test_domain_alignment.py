@@ -129,6 +129,11 @@ def test_each_noise_disc_step_fits_its_minibatch(m, expected):
     assert adam_steps(model.opt_noise) == {n_disc}
 
 
+def test_a_noise_disc_minibatch_must_hold_rows():
+    with pytest.raises(ValueError, match="noise_disc_minibatch_size must be a positive number of rows or null, got 0"):
+        toy_model({"noise_disc_minibatch_size": 0})
+
+
 def test_defaults_follow_the_documented_reading():
     cfg = ALGORITHMS["dida"].config("hopper")
     # four passes over the round's N rows in minibatches of 256, and D_n 4 x the paper's steps
