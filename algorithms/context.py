@@ -3,8 +3,10 @@
 harness's spec. Everything a method reports goes through `evaluate`, `finish` and `log`."""
 from __future__ import annotations
 
+import contextlib
+import time
 from pathlib import Path
-from typing import Any, Callable, Protocol
+from typing import Any, Callable, Iterator, Protocol
 
 import numpy as np
 
@@ -15,6 +17,16 @@ from datasets.tasks import Task
 Act = Callable[[np.ndarray], np.ndarray]  # observations (n, obs_dim) -> actions (n, act_dim)
 
 SNAPSHOT_DIR = "snapshots"  # a method's embedding snapshots inside `folder`, which the report reads
+
+
+@contextlib.contextmanager
+def timed(timings: dict[str, float], part: str) -> Iterator[None]:
+    """Add the block's wall seconds to `timings[part]` (a run's time split, `RunContext.timings`)."""
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        timings[part] = timings.get(part, 0.0) + time.perf_counter() - start
 
 
 class RunContext(Protocol):

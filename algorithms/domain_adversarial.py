@@ -217,8 +217,10 @@ class DomainAdversarialRewardModel:
                 adversary = copy.deepcopy(self.noise_disc).requires_grad_(False)
             m = cfg.get("noise_disc_minibatch_size")
             for _ in range(cfg["noise_disc_updates"]):
-                sel = None if m is None or m >= len(z_fixed) else torch.randperm(len(z_fixed), generator=self.generator)[:m]
-                z_step, labels_step = (z_fixed, labels) if sel is None else (z_fixed[sel], labels[sel])
+                z_step, labels_step = z_fixed, labels
+                if m is not None and m < len(z_fixed):
+                    sel = torch.randperm(len(z_fixed), generator=self.generator)[:m]
+                    z_step, labels_step = z_fixed[sel], labels[sel]
                 noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_step), labels_step)
                 self.opt_noise.zero_grad()
                 noise_loss.backward()

@@ -20,6 +20,7 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from algorithms import get_algorithm
+from algorithms.context import timed
 from algorithms.policy_io import PolicySnapshot
 from benchmark.evaluation import evaluate
 from benchmark.progress import Progress
@@ -127,10 +128,8 @@ class RunContext:
                 self.log("final policy not saved: its snapshot does not act exactly as the trained policy")
 
     def _timed_evaluation(self, act: Callable[[np.ndarray], np.ndarray], episodes: int, seed: int) -> dict[str, float]:
-        start = time.perf_counter()
-        result = evaluate(act, self.task, episodes, seed, self.side_by_side_eval)
-        self.timings["evaluation"] = self.timings.get("evaluation", 0.0) + time.perf_counter() - start
-        return result
+        with timed(self.timings, "evaluation"):
+            return evaluate(act, self.task, episodes, seed, self.side_by_side_eval)
 
     def _write_metrics(self) -> None:
         keys = list(dict.fromkeys(k for row in self.rows for k in row))

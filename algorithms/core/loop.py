@@ -8,7 +8,6 @@ advantages recomputed; then PPO's own update on the relabelled buffer.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Any, Callable, Literal, get_args
 
@@ -21,7 +20,7 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
 from stable_baselines3.common.vec_env import VecNormalize
 
-from algorithms.context import RunContext
+from algorithms.context import RunContext, timed
 from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv
 from algorithms.core.recorder import TransitionRecorder
 from algorithms.core.reward_model import RewardModel
@@ -158,12 +157,11 @@ def relabel_and_learn(reward_model: RewardModel, batch: dict[str, np.ndarray], e
     """The reward model's two calls on one batch, the same for every learner: its rewards (which
     the policy then trains on), then its own update; returns the rewards and the diagnostics.
     Their wall seconds are added to `timings["reward_model"]` (the run's time split)."""
-    start = time.perf_counter()
-    learned = np.asarray(reward_model.rewards(batch), dtype=np.float64)
-    if not np.isfinite(learned).all():
-        raise NonFiniteError(f"non-finite learned reward at env step {env_steps}")
-    update = reward_model.update(batch, progress=min(1.0, env_steps / budget))
-    timings["reward_model"] = timings.get("reward_model", 0.0) + time.perf_counter() - start
+    with timed(timings, "reward_model"):
+        learned = np.asarray(reward_model.rewards(batch), dtype=np.float64)
+        if not np.isfinite(learned).all():
+            raise NonFiniteError(f"non-finite learned reward at env step {env_steps}")
+        update = reward_model.update(batch, progress=min(1.0, env_steps / budget))
     return learned, {**update, "learned_reward_mean": float(learned.mean())}
 
 
