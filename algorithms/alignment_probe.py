@@ -2,11 +2,13 @@
 and does its reward transfer across them?
 
 No policy, no PPO: each round the model gets a batch of N transitions drawn from a fixed pool
-(clean random-policy rollouts, or the clean expert's own transitions: a perfect imitator), then
+(clean random-policy rollouts; the clean expert's own transitions, a perfect imitator; or
+`mixed`, as many of each, an imitator half way there, the case training meets), then
 `update`, as the loop would call it. Reported per round: p_acc (the model's), p_acc on the fresh
 embeddings before D_n's update, alpha, the embedding-norm ratio imitator / noisy expert; at chosen
 rounds the AUC with which the reward ranks held-out clean expert transitions above held-out clean
-random-policy ones (both in the clean domain, as the imitator's). The held-out expert episodes are
+random-policy ones (both in the clean domain, as the imitator's), and the mean reward of each,
+and of the expert's states held still (what standing there is paid). The held-out expert episodes are
 the last `holdout_episodes` of the dataset; the model's noisy expert buffer holds only the others.
 
     python -m algorithms.alignment_probe --noise shuffle --seeds 0,1 --imitator random,expert \
@@ -26,7 +28,7 @@ from sklearn.metrics import roc_auc_score
 
 from algorithms import ALGORITHMS
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
-from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
+from datasets.anchor import random_anchor, random_episodes, shuffle_anchor, shuffle_still_anchor
 from datasets.demos import Demonstrations
 from datasets.prepare import noisy_demonstrations
 
@@ -48,6 +50,14 @@ def _split(demos: Demonstrations, n_first: int) -> tuple[dict, dict]:
     return first, rest
 
 
+def _half_and_half(a: dict, b: dict, seed: int) -> dict:
+    """As many rows of `a` as `b` has (drawn without replacement), then all of `b`'s."""
+    n = min(len(a["observations"]), len(b["observations"]))
+    rows = np.random.default_rng([seed, 11]).choice(len(a["observations"]), n, replace=False)
+    keys = ("observations", "next_observations", "actions")
+    return {k: np.concatenate([a[k][rows], b[k][:n]]) for k in keys}
+
+
 def probe_data(env: str, noise: str, seed: int, imitator: str, holdout_episodes: int = 10,
                random_transitions: int = 12_000, anchor: str = "shuffle") -> ProbeData:
     noisy = noisy_demonstrations(env, noise, seed)
@@ -60,9 +70,14 @@ def probe_data(env: str, noise: str, seed: int, imitator: str, holdout_episodes:
     random_train, heldout_random = _split(rand, n_rand)
     if anchor == "shuffle":
         anchor_rows = shuffle_anchor(expert, seed)
+    elif anchor == "shuffle-pace":
+        from datasets.anchor import shuffle_pace_anchor
+        anchor_rows = shuffle_pace_anchor(expert, seed)
+    elif anchor == "shuffle-still":
+        anchor_rows = shuffle_still_anchor(expert, seed)
     else:  # TPIL's: random-policy rollouts through the expert's operator, as many rows
         anchor_rows = random_anchor(env, noise, seed, len(expert["observations"]))
-    pools = {"random": random_train, "expert": clean_train}
+    pools = {"random": random_train, "expert": clean_train, "mixed": _half_and_half(clean_train, random_train, seed)}
     if imitator not in pools:
         raise ValueError(f"unknown imitator {imitator!r}; valid: {', '.join(pools)}")
     return ProbeData(expert, anchor_rows, pools[imitator], heldout_expert, heldout_random)
@@ -73,6 +88,15 @@ def ranking_auc(model: DomainAdversarialRewardModel, data: ProbeData) -> float:
     r_e = model.rewards(data.heldout_expert, domain="imitator")
     r_r = model.rewards(data.heldout_random, domain="imitator")
     return float(roc_auc_score(np.r_[np.ones(len(r_e)), np.zeros(len(r_r))], np.r_[r_e, r_r]))
+
+
+def reward_levels(model: DomainAdversarialRewardModel, data: ProbeData) -> dict[str, float]:
+    """Mean reward per step of held-out clean expert transitions, of the same states held still
+    (s, s): what a policy that stops there is paid, and of held-out clean random transitions."""
+    e, r = data.heldout_expert, data.heldout_random
+    still = {"observations": e["observations"], "next_observations": e["observations"]}
+    return {name: round(float(model.rewards(rows, domain="imitator").mean()), 3)
+            for name, rows in (("expert", e), ("still", still), ("random", r))}
 
 
 def make_model(env: str, data: ProbeData, seed: int, algo: str = "dida", overrides: dict | None = None
@@ -92,18 +116,18 @@ def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
     model = make_model(env, data, seed, algo, overrides)
     rng = np.random.default_rng([seed, 7])
     pool, n = data.imitator, model.cfg["batch_size"]
-    trajectory, aucs = [], {}
+    trajectory, aucs, levels = [], {}, {}
     for r in range(1, rounds + 1):
         rows = rng.integers(len(pool["observations"]), size=n)
-        batch = {k: pool[k][rows] for k in ("observations", "next_observations")}
+        batch = {k: pool[k][rows] for k in ("observations", "next_observations", "actions")}
         stats = model.update(batch, progress=min(1.0, (r - 1) / horizon))
-        trajectory.append({k: stats[k] for k in ("p_acc", "p_acc_before_update", "alpha",
+        trajectory.append({k: stats.get(k, float("nan")) for k in ("p_acc", "p_acc_before_update", "alpha",
                                                  "embedding_norm_ratio", "imitator_reward_mean",
                                                  "imitator_reward_std", "policy_disc_acc_imitator")})
         if r in auc_rounds:
-            aucs[r] = ranking_auc(model, data)
+            aucs[r], levels[r] = ranking_auc(model, data), reward_levels(model, data)
     return {"env": env, "noise": noise, "seed": seed, "imitator": imitator, "rounds": rounds,
-            "trajectory": trajectory, "auc": aucs, "model": model}
+            "trajectory": trajectory, "auc": aucs, "reward": levels, "model": model}
 
 
 def summary(result: dict, at: tuple[int, ...]) -> dict:
@@ -114,7 +138,8 @@ def summary(result: dict, at: tuple[int, ...]) -> dict:
         out[r] = {"p_acc": round(t["p_acc_before_update"], 3), "p_acc_model": round(t["p_acc"], 3),
                   "alpha": round(t["alpha"], 3),
                   "norm_ratio": round(t["embedding_norm_ratio"], 2),
-                  "auc": round(result["auc"][r], 3) if r in result["auc"] else None}
+                  "auc": round(result["auc"][r], 3) if r in result["auc"] else None,
+                  **({"reward": result["reward"][r]} if r in result.get("reward", {}) else {})}
     return out
 
 

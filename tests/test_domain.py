@@ -57,6 +57,13 @@ def test_das_mix_replaces_alpha_n_anchor_rows_with_imitator_rows():
     assert sorted((mix[from_imitator, 0] - 1000).long().tolist()) == sorted(chosen.tolist())
 
 
+def test_das_mix_at_alpha_zero_is_the_anchor():
+    """alpha 0 (`fixed_alpha: 0`, D_p on the anchor alone) draws no imitator row."""
+    anchor = torch.arange(10.0).unsqueeze(1)
+    mix, chosen = das_mix(anchor, 1000 + anchor, None, 0.0, torch.Generator().manual_seed(0))
+    assert torch.equal(mix, anchor) and len(chosen) == 0
+
+
 def test_das_draws_follow_p_das():
     """Single draws, many times: frequencies match P_das (chi-square), and not the uniform law."""
     g = torch.Generator().manual_seed(1)

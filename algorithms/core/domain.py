@@ -54,7 +54,8 @@ def das_mix(anchor: torch.Tensor, imitator: torch.Tensor, p_das: torch.Tensor | 
     n = len(anchor)
     k = int(round(alpha * n))
     weights = torch.ones(len(imitator)) if p_das is None else p_das
-    chosen = torch.multinomial(weights, k, replacement=False, generator=generator)
+    chosen = (torch.multinomial(weights, k, replacement=False, generator=generator) if k > 0
+              else torch.zeros(0, dtype=torch.long))  # alpha 0: the anchor alone
     positions = torch.randperm(n, generator=generator)[:k]
     mix = anchor.clone()
     mix[positions] = imitator[chosen]
