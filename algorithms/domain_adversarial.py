@@ -25,7 +25,7 @@ from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, ada
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
-from datasets.anchor import random_anchor, shuffle_anchor, shuffle_still_anchor
+from datasets.anchor import random_anchor, shuffle_anchor
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 
@@ -34,7 +34,7 @@ PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
 EncoderInput = Literal["shared", "per_domain"]
-Anchor = Literal["shuffle", "random", "shuffle-still", "shuffle-pace"]  # datasets/anchor.py's ANCHORS
+Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
 @dataclass(frozen=True)
@@ -74,12 +74,6 @@ class DomainAdversarialSettings:
     # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
     # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
     noise_disc_minibatch_size: int | None = None
-    # weight of an auxiliary inverse-dynamics loss on G_f (0: none, the paper's): a head shared by
-    # both domains predicts a_t from (z_t, z_{t+1}) of the noisy expert's and the imitator's
-    # transitions. The actions are clean in both domains and the inverse dynamics is one law for
-    # any policy, so the head ties the domains' embeddings to the same reading of the dynamics,
-    # which D_n's matching of state distributions alone does not (docs/dida.md)
-    inverse_dynamics_weight: float = 0.0
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -124,14 +118,7 @@ class DomainAdversarialRewardModel:
         self.policy_disc = Discriminator(2 * embedding_dim, cfg["disc_hidden"])
         self.noise_pairs = cfg.get("noise_disc_input", "states") == "pairs"
         self.noise_disc = Discriminator(embedding_dim * (2 if self.noise_pairs else 1), cfg["disc_hidden"])
-        self.inverse_weight = float(cfg.get("inverse_dynamics_weight", 0.0))
-        if self.inverse_weight < 0:
-            raise ValueError(f"inverse_dynamics_weight must be >= 0, got {self.inverse_weight}")
-        self.expert_actions = as_tensor(expert["actions"]) if self.inverse_weight else None
-        self.inverse_model = (mlp(2 * embedding_dim, cfg["disc_hidden"], self.expert_actions.shape[1])
-                              if self.inverse_weight else None)
-        encoder_params = [*self.encoder.parameters(), *(self.noisy_input.parameters() if self.noisy_input else []),
-                          *(self.inverse_model.parameters() if self.inverse_model else [])]
+        encoder_params = [*self.encoder.parameters(), *(self.noisy_input.parameters() if self.noisy_input else [])]
         self.opt_main = torch.optim.Adam([*encoder_params, *self.policy_disc.parameters()], lr=cfg["learning_rate"])
         self.opt_noise = torch.optim.Adam(self.noise_disc.parameters(), lr=cfg["learning_rate"])
         if cfg.get("noise_disc_minibatch_size") is not None and cfg["noise_disc_minibatch_size"] < 1:
@@ -201,8 +188,6 @@ class DomainAdversarialRewardModel:
         s_a, s_a2 = self.anchor[0][idx], self.anchor[1][idx]
         rows = self._rows(len(imitator_obs), n)
         s_i, s_i2 = imitator_obs[rows], imitator_next[rows]
-        if self.inverse_model is not None:
-            a_e, a_i = self.expert_actions[idx], as_tensor(batch["actions"])[rows]
         domains = ("imitator", "imitator", "noisy", "noisy", "noisy", "noisy")
 
         def embed_all(sel=None):
@@ -255,7 +240,6 @@ class DomainAdversarialRewardModel:
         #    too, so G_f cannot escape it by moving the domain within a round
         joint = setting(cfg, "adversarial_noise_disc") == "joint"
         imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
-        inverse_losses = []
         for sel in self._minibatches(n):
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
             h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
@@ -263,10 +247,7 @@ class DomainAdversarialRewardModel:
                 p_noisy = torch.sigmoid(self.noise_disc(h_i if self.noise_pairs else z_i))
             p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
             h_mix, chosen, positions = das_mix(h_a, h_i, p_das, alpha, self.generator, return_positions=True)
-            if not self.cfg.get("policy_disc_trains_encoder", True):  # PROBE
-                e_logits, mix_logits = self.policy_disc(h_e.detach()), self.policy_disc(h_mix.detach())
-            else:
-                e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
+            e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
             policy_loss = discriminator_loss(e_logits, mix_logits)
             penalty_weight = setting(cfg, "policy_disc_gradient_penalty")
             penalty = (penalty_weight * interpolate_gradient_penalty(  # GAIL's remedy for a vanishing reward
@@ -275,16 +256,10 @@ class DomainAdversarialRewardModel:
             z_all, labels_mb = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
             adversarial_noise_loss = F.binary_cross_entropy_with_logits(
                 adversary(reverse_gradient(z_all, lam)), labels_mb)
-            inverse_loss = 0.0
-            if self.inverse_model is not None:  # one head for both domains' (z_t, z_{t+1}) -> a_t
-                pick = (lambda a: a) if sel is None else (lambda a: a[sel])
-                inverse_loss = 0.5 * (F.mse_loss(self.inverse_model(h_e), pick(a_e))
-                                      + F.mse_loss(self.inverse_model(h_i), pick(a_i)))
-                inverse_losses.append(float(inverse_loss.detach()))
             self.opt_main.zero_grad()
             if joint:
                 self.opt_noise.zero_grad()
-            (policy_loss + penalty + adversarial_noise_loss + self.inverse_weight * inverse_loss).backward()
+            (policy_loss + penalty + adversarial_noise_loss).backward()
             self.opt_main.step()
             self.policy_steps += 1
             if joint:  # D_n's own gradient of L_n (the reversal acts on G_f only)
@@ -316,8 +291,7 @@ class DomainAdversarialRewardModel:
                 "imitator_reward_mean": float(paid.mean()), "imitator_reward_std": float(paid.std()),
                 # mean ||G_f(s)|| of the imitator's states over the noisy expert's, this round
                 "embedding_norm_ratio": norm_ratio,
-                "imitator_p_noisy_mean": float(p_noisy.mean()),
-                **({"inverse_dynamics_loss": float(np.mean(inverse_losses))} if inverse_losses else {})}
+                "imitator_p_noisy_mean": float(p_noisy.mean())}
 
     def _snapshot(self, z_i, expert_pairs, anchor_pairs, p_noisy_i, p_das, chosen) -> None:
         """Embeddings of the three buffers with D_n's p(noisy), for the t-SNE and DAS figures."""
@@ -339,14 +313,9 @@ def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.
     kind = ctx.config["anchor"]
     if kind == "shuffle":
         return shuffle_anchor(expert, ctx.seed)
-    if kind == "shuffle-pace":
-        from datasets.anchor import shuffle_pace_anchor
-        return shuffle_pace_anchor(expert, ctx.seed)
-    if kind == "shuffle-still":
-        return shuffle_still_anchor(expert, ctx.seed)
     if kind == "random":
         return random_anchor(ctx.task.name, ctx.noise, ctx.seed, len(expert["observations"]))
-    raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle, shuffle-still")
+    raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle")
 
 
 def train(ctx: RunContext) -> None:

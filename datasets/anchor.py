@@ -21,8 +21,6 @@ from datasets.tasks import get_task
 ANCHORS = {
     "shuffle": "noisy expert transitions with s and s' permuted independently (DIDA)",
     "random": "random-policy rollouts in the clean env, through the same noise operator (TPIL)",
-    "shuffle-still": "shuffle's broken pairs for half the rows, the other half a noisy expert state held still (s, s)",
-    "shuffle-pace": "a third broken pairs, a third held still, a third (s_t, s_{t+k}), k 3-10 (prototype)",
 }
 
 
@@ -41,35 +39,6 @@ def shuffle_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndar
     return {"observations": noisy["observations"][first],
             "next_observations": noisy["next_observations"][second],
             "actions": noisy["actions"][first]}
-
-
-def shuffle_still_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndarray]:
-    """`shuffle` with half its rows (drawn at random) made (s, s): a noisy expert state held still.
-    Why: D_p on (z_t, z_{t+1}) against broken pairs alone learns "a consistent pair", and no pair
-    is more consistent than one that does not move, so a policy holding still earns more than the
-    expert's own transitions (docs/dida.md, "A half-way imitator"); the expert never holds still."""
-    rows = shuffle_anchor(noisy, seed)
-    n = len(rows["observations"])
-    still = np.random.default_rng([seed, 0x5711]).permutation(n)[: n // 2]
-    rows["next_observations"][still] = rows["observations"][still]
-    return rows
-
-
-def shuffle_pace_anchor(noisy: dict[str, np.ndarray], seed: int, k_range=(3, 10)) -> dict[str, np.ndarray]:
-    """PROTOTYPE: a third broken pairs, a third held still (s_t, s_t), a third (s_t, s_{t+k})."""
-    rows = shuffle_anchor(noisy, seed)
-    n = len(rows["observations"])
-    rng = np.random.default_rng([seed, 0x9ACE])
-    perm = rng.permutation(n)
-    still, ahead = perm[: n // 3], perm[n // 3: 2 * n // 3]
-    rows["next_observations"][still] = rows["observations"][still]
-    k = rng.integers(k_range[0], k_range[1] + 1, size=len(ahead))
-    target = np.minimum(ahead + k - 1, n - 1)
-    same = noisy["episode_ids"][target] == noisy["episode_ids"][ahead]
-    target = np.where(same, target, ahead)  # at an episode's end: its own next state
-    rows["observations"][ahead] = noisy["observations"][ahead]
-    rows["next_observations"][ahead] = noisy["next_observations"][target]
-    return rows
 
 
 @lru_cache(maxsize=4)

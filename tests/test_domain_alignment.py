@@ -161,29 +161,6 @@ def test_p_acc_of_a_d_n_that_calls_everything_noisy_is_two_thirds():
     assert stats["p_acc_after_update"] > 0.9  # D_n did learn this round; p_acc is not that
 
 
-def test_the_inverse_dynamics_head_learns_both_domains_actions():
-    """`inverse_dynamics_weight`: one head reads a_t from (z_t, z_{t+1}) of the noisy expert's and the
-    imitator's transitions (s' = s + B a here, the same law in both); its loss falls as G_f and
-    the head learn, and without the setting there is no head and no such diagnostic."""
-    rng = np.random.default_rng(0)
-    mix = rng.normal(size=(2, 4))
-
-    def transitions(n, centre):
-        obs, actions = rng.normal(centre, 0.5, size=(n, 4)), rng.uniform(-1, 1, size=(n, 2))
-        return {"observations": obs, "next_observations": obs + actions @ mix, "actions": actions}
-
-    expert, imitator = transitions(600, 1.0), transitions(600, -1.0)
-    cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "encoder_hidden": [32], "disc_hidden": [32],
-           "embedding_dim": 4, "policy_updates_per_round": 4, "policy_minibatch_size": 64}
-    model = DomainAdversarialRewardModel(expert, shuffle_anchor(expert, 0), {**cfg, "inverse_dynamics_weight": 1.0}, 0)
-    losses = [model.update(imitator, progress=0.5)["inverse_dynamics_loss"] for _ in range(100)]
-    assert losses[-1] < 0.5 * losses[0], losses
-    plain = DomainAdversarialRewardModel(expert, shuffle_anchor(expert, 0), cfg, 0)
-    assert plain.inverse_model is None and "inverse_dynamics_loss" not in plain.update(imitator, progress=0.5)
-    with pytest.raises(ValueError, match="inverse_dynamics_weight must be >= 0, got -1.0"):
-        DomainAdversarialRewardModel(expert, shuffle_anchor(expert, 0), {**cfg, "inverse_dynamics_weight": -1.0}, 0)
-
-
 def test_the_mixed_probe_imitator_is_half_clean_expert_half_random():
     """The probe's `mixed` pool: every random-policy row, and as many distinct clean expert rows."""
     expert_pool, random_pool, mixed = (probe_data("hopper", "shuffle", 0, kind).imitator
