@@ -7,9 +7,10 @@ No policy, no PPO: each round the model gets a batch of N transitions drawn from
 `update`, as the loop would call it. Reported per round: p_acc (the model's), p_acc on the fresh
 embeddings before D_n's update, alpha, the embedding-norm ratio imitator / noisy expert; at chosen
 rounds the AUC with which the reward ranks held-out clean expert transitions above held-out clean
-random-policy ones (both in the clean domain, as the imitator's), and the mean reward of each,
-and of the expert's states held still (what standing there is paid). The held-out expert episodes are
-the last `holdout_episodes` of the dataset; the model's noisy expert buffer holds only the others.
+random-policy ones (both in the clean domain, as the imitator's), and the mean reward of each and
+of the expert's states held still (what standing there is paid). The held-out expert episodes
+are the last `holdout_episodes` of the dataset; the model's noisy expert buffer holds only the
+others.
 
     python -m algorithms.alignment_probe --noise shuffle --seeds 0,1 --imitator random,expert \
         --rounds 300 --set input_scaling=fixed
@@ -116,9 +117,10 @@ def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
         rows = rng.integers(len(pool["observations"]), size=n)
         batch = {k: pool[k][rows] for k in ("observations", "next_observations", "actions")}
         stats = model.update(batch, progress=min(1.0, (r - 1) / horizon))
-        trajectory.append({k: stats.get(k, float("nan")) for k in ("p_acc", "p_acc_before_update", "alpha",
-                                                 "embedding_norm_ratio", "imitator_reward_mean",
-                                                 "imitator_reward_std", "policy_disc_acc_imitator")})
+        # D_p's accuracy on imitator rows is absent on rounds without any (alpha 0)
+        trajectory.append({k: stats.get(k, float("nan")) for k in (
+            "p_acc", "p_acc_before_update", "alpha", "embedding_norm_ratio", "imitator_reward_mean",
+            "imitator_reward_std", "policy_disc_acc_imitator")})
         if r in auc_rounds:
             aucs[r], levels[r] = ranking_auc(model, data), reward_levels(model, data)
     return {"env": env, "noise": noise, "seed": seed, "imitator": imitator, "rounds": rounds,

@@ -171,3 +171,12 @@ def test_the_mixed_probe_imitator_is_half_clean_expert_half_random():
     expert_rows = {row.tobytes() for row in expert_pool["observations"]}
     first_half = {row.tobytes() for row in mixed["observations"][:n]}
     assert len(first_half) == n and first_half <= expert_rows
+
+
+def test_at_alpha_zero_d_p_learns_from_the_anchor_alone():
+    """`sar: false, fixed_alpha: 0`: a round runs with no imitator row among D_p's negatives, so
+    D_p's accuracy on imitator rows is not reported, its accuracy on anchor rows is."""
+    model, imitator = toy_model({"sar": False, "fixed_alpha": 0.0})
+    stats = model.update(imitator, progress=0.5)
+    assert stats["alpha"] == 0.0 and "policy_disc_acc_imitator" not in stats
+    assert 0.0 <= stats["policy_disc_acc_anchor"] <= 1.0
