@@ -31,7 +31,6 @@ from algorithms import ALGORITHMS
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations
-from datasets.noise import COMBINED_PARTS, canonical_noise, draw_noise
 from datasets.prepare import noisy_demonstrations
 
 QUICK_ROUNDS = 147  # rollouts of 2048 env steps in the `quick` preset: the lambda ramp's horizon
@@ -61,22 +60,11 @@ def _half_and_half(a: dict, b: dict, seed: int) -> dict:
 
 
 def probe_data(env: str, noise: str, seed: int, imitator: str, holdout_episodes: int = 10,
-               random_transitions: int = 12_000, anchor: str = "shuffle",
-               combined_parts: tuple[str, ...] | None = None) -> ProbeData:
-    """`combined_parts` (combined noise only): keep in the noisy expert buffer only the episodes
-    that went through these of its operators (a control: which part carries the reward across)."""
+               random_transitions: int = 12_000, anchor: str = "shuffle") -> ProbeData:
     noisy = noisy_demonstrations(env, noise, seed)
     clean = noisy_demonstrations(env, "none", seed)
     n_train = len(noisy.episodes) - holdout_episodes
-    training = Demonstrations(noisy.episodes[:n_train], noisy.meta)
-    if combined_parts is not None:
-        if canonical_noise(noise) != "combined" or not set(combined_parts) <= set(COMBINED_PARTS):
-            raise ValueError(f"combined parts apply to combined noise only, from: {', '.join(COMBINED_PARTS)}")
-        part = draw_noise(noise, env, noisy.obs_dim, seed).assignment(len(noisy.episodes))
-        wanted = {COMBINED_PARTS.index(name) for name in combined_parts}
-        training = Demonstrations(tuple(ep for i, ep in enumerate(training.episodes) if part[i] in wanted),
-                                  noisy.meta)
-    expert = training.transitions()
+    expert, _ = _split(noisy, n_train)
     clean_train, heldout_expert = _split(clean, n_train)
     rand = random_episodes(env, seed, random_transitions)
     n_rand = int(0.8 * len(rand.episodes))
@@ -163,9 +151,6 @@ def main() -> None:
     parser.add_argument("--at", default="1,13,50,150,300", help="rounds to report (AUC measured there)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="a reward-model setting (YAML value), repeatable")
-    parser.add_argument("--combined-parts", default=None, metavar="NAMES",
-                        help="combined noise only: keep the expert episodes of these of its operators "
-                             f"({','.join(COMBINED_PARTS)})")
     args = parser.parse_args()
     torch.set_num_threads(1)
     overrides = {k: yaml.safe_load(v) for k, v in (s.split("=", 1) for s in args.set)}
@@ -174,15 +159,8 @@ def main() -> None:
         for seed in (int(s) for s in args.seeds.split(",")):
             for imitator in args.imitator.split(","):
                 t0 = time.time()
-                data = None
-                if args.combined_parts:
-                    anchor = {**ALGORITHMS[args.algo].config(args.env), **overrides}["anchor"]
-                    data = probe_data(args.env, noise, seed, imitator, anchor=anchor,
-                                      combined_parts=tuple(args.combined_parts.split(",")))
-                res = run_probe(args.env, noise, seed, imitator, args.rounds, at, overrides or None, args.algo,
-                                data=data)
+                res = run_probe(args.env, noise, seed, imitator, args.rounds, at, overrides or None, args.algo)
                 print(json.dumps({**summary(res, at), "settings": overrides,
-                                  **({"combined_parts": args.combined_parts} if args.combined_parts else {}),
                                   "seconds": round(time.time() - t0, 1)}), flush=True)
 
 

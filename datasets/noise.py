@@ -169,9 +169,14 @@ def _gaussian_fixed(n, rng, p):
     return Linear(np.eye(n), rng.normal(float(p["mu"]), float(p["sigma"]), size=n))
 
 
+COMBINED_PARTS = ("shuffle", "doubly-stochastic", "normal", "gaussian")
+
+
 def _combined(n, rng, p):
+    """Every part drawn, then those whose flag is 0 left out (`combined:gaussian=0`: the mix
+    without its Gaussian part, a control for which part an imitator learns from)."""
     parts = tuple(NOISES[name].draw(n, rng, dict(NOISES[name].defaults)) for name in COMBINED_PARTS)
-    return Combined(parts, _seed(rng))
+    return Combined(tuple(op for name, op in zip(COMBINED_PARTS, parts) if p[name]), _seed(rng))
 
 
 NOISES: dict[str, NoiseType] = {t.name: t for t in [
@@ -187,8 +192,9 @@ NOISES: dict[str, NoiseType] = {t.name: t for t in [
               lambda n, rng, p: Linear(rng.normal(size=(n, n)), np.zeros(n))),
     NoiseType("gaussian", "A = I, B ~ N(mu, sigma^2) per element, drawn per state (mu=0, sigma=0.1)",
               _gaussian, {"mu": 0.0, "sigma": 0.1}),
-    NoiseType("combined", "episodes split in four: shuffle, doubly-stochastic, normal, gaussian",
-              _combined),
+    NoiseType("combined", "episodes split in four: shuffle, doubly-stochastic, normal, gaussian "
+              "(a part's flag 0 leaves it out, e.g. combined:gaussian=0)",
+              _combined, dict.fromkeys(COMBINED_PARTS, 1.0)),
     NoiseType("gaussian-fixed", "A = I, one offset B ~ N(mu, sigma^2) for the whole dataset",
               _gaussian_fixed, {"mu": 0.0, "sigma": 0.1}, in_paper=False),
     NoiseType("time-varying", "A drifts over each episode between two doubly-stochastic matrices",
@@ -200,7 +206,6 @@ NOISES: dict[str, NoiseType] = {t.name: t for t in [
     NoiseType("dropout", "sensor dropout: each dimension zeroed with probability rate (0.1) per state",
               lambda n, rng, p: Dropout(float(p["rate"]), _seed(rng)), {"rate": 0.1}, in_paper=False),
 ]}
-COMBINED_PARTS = ("shuffle", "doubly-stochastic", "normal", "gaussian")
 PAPER_NOISES = ("none", "shuffle", "doubly-stochastic", "normal", "gaussian", "combined")
 
 
@@ -223,6 +228,8 @@ def parse_noise(text: str) -> tuple[str, dict[str, float]]:
             raise UserError(f"noise parameter {key!r} must be a finite number, got {value!r}")
     if params.get("sigma", 0.0) < 0 or not 0.0 <= params.get("rate", 0.0) <= 1.0:
         raise UserError(f"noise {text!r}: sigma must be >= 0 and rate in [0, 1]")
+    if name == "combined" and (any(v not in (0.0, 1.0) for v in params.values()) or not any(params.values())):
+        raise UserError(f"noise {text!r}: each part's flag must be 0 (left out) or 1, and one part at least kept")
     return name, params
 
 

@@ -181,17 +181,3 @@ def test_at_alpha_zero_d_p_learns_from_the_anchor_alone():
     assert stats["alpha"] == 0.0 and "policy_disc_acc_imitator" not in stats
     assert 0.0 <= stats["policy_disc_acc_anchor"] <= 1.0
 
-
-def test_the_combined_parts_control_keeps_only_those_operators_episodes():
-    """`combined_parts`: the noisy expert buffer holds the training episodes of the named operators
-    of combined noise, states as combined noise left them; any other noise is refused."""
-    from datasets.noise import draw_noise
-    from datasets.prepare import noisy_demonstrations
-    noisy = noisy_demonstrations("hopper", "combined", 0)
-    part = draw_noise("combined", "hopper", noisy.obs_dim, 0).assignment(len(noisy.episodes))
-    data = probe_data("hopper", "combined", 0, "random", combined_parts=("gaussian",))
-    kept = [ep for i, ep in enumerate(noisy.episodes[:40]) if part[i] == 3]  # gaussian: the 4th part
-    assert len(data.expert["observations"]) == sum(len(ep) for ep in kept) > 0
-    np.testing.assert_array_equal(data.expert["observations"][:len(kept[0])], kept[0].states[:-1])
-    with pytest.raises(ValueError, match="combined parts apply to combined noise only"):
-        probe_data("hopper", "shuffle", 0, "random", combined_parts=("gaussian",))

@@ -112,6 +112,20 @@ def test_combined_splits_episodes_in_four_equal_parts():
     assert not np.array_equal(op.assignment(48), draw_noise("combined", "hopper", DIM, 1).assignment(48))
 
 
+def test_a_combined_part_left_out_by_its_flag():
+    """`combined:gaussian=0`: the other three operators, episodes split in three; plain `combined`
+    keeps its spelling (so its runs' ids and operators); a flag other than 0 or 1, or every part
+    left out, is refused."""
+    op = draw_noise("combined:gaussian=0", "hopper", DIM, 0)
+    assert [type(p).__name__ for p in op.parts] == ["Linear", "Linear", "Linear"]
+    assert is_permutation_matrix(op.parts[0].A)
+    assert np.bincount(op.assignment(48)).tolist() == [16, 16, 16]
+    assert canonical_noise("combined") == "combined" and canonical_noise("combined:gaussian=1") == "combined"
+    for bad in ("combined:gaussian=0.5", "combined:shuffle=0,doubly-stochastic=0,normal=0,gaussian=0"):
+        with pytest.raises(UserError, match="each part's flag must be 0 .left out. or 1, and one part at least kept"):
+            parse_noise(bad)
+
+
 def test_time_varying_drifts_from_start_to_end():
     op = draw_noise("time-varying", "hopper", DIM, 0)
     ep = make_episodes(1)[0]
