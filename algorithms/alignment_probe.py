@@ -115,7 +115,7 @@ def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
     trajectory, aucs, levels = [], {}, {}
     for r in range(1, rounds + 1):
         rows = rng.integers(len(pool["observations"]), size=n)
-        batch = {k: pool[k][rows] for k in ("observations", "next_observations", "actions")}
+        batch = {k: pool[k][rows] for k in ("observations", "next_observations")}
         stats = model.update(batch, progress=min(1.0, (r - 1) / horizon))
         # D_p's accuracy on imitator rows is absent on rounds without any (alpha 0)
         trajectory.append({k: stats.get(k, float("nan")) for k in (
@@ -136,7 +136,7 @@ def summary(result: dict, at: tuple[int, ...]) -> dict:
                   "alpha": round(t["alpha"], 3),
                   "norm_ratio": round(t["embedding_norm_ratio"], 2),
                   "auc": round(result["auc"][r], 3) if r in result["auc"] else None,
-                  **({"reward": result["reward"][r]} if r in result.get("reward", {}) else {})}
+                  "reward": result["reward"].get(r)}
     return out
 
 

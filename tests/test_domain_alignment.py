@@ -180,4 +180,3 @@ def test_at_alpha_zero_d_p_learns_from_the_anchor_alone():
     stats = model.update(imitator, progress=0.5)
     assert stats["alpha"] == 0.0 and "policy_disc_acc_imitator" not in stats
     assert 0.0 <= stats["policy_disc_acc_anchor"] <= 1.0
-
