@@ -1,6 +1,6 @@
 """`bench perf`: throughput side by side in one process, on one core.
 
-Default rows: raw env steps/s with random actions; bare SB3 PPO with the project's PPO settings
+Default rows: raw env steps/s with random actions (gymnasium's own class); bare SB3 PPO with the project's PPO settings
 for the env (same VecNormalize, no callback); then each algorithm's own training, with evaluation
 excluded. Construction of the env and the learner is timed for PPO and the algorithms alike;
 loading the demonstrations is not.
@@ -27,7 +27,7 @@ import yaml
 
 from algorithms import get_algorithm
 from algorithms.base import env_settings
-from algorithms.core.fast_sb3 import stock_sb3
+from algorithms.core.fast_sb3 import stock_code
 from benchmark.presets import get_preset
 from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
@@ -46,7 +46,10 @@ class _TimingContext(RunContext):
 
 
 def raw_env_steps_per_s(env: str, steps: int) -> float:
-    gym_env = get_task(env).make_env()
+    """Random-action steps per second of gymnasium's own env class (the simulator as shipped: the
+    reference the ratios are taken to, whatever `datasets/fast_envs.py` makes of it)."""
+    with stock_code():
+        gym_env = get_task(env).make_env()
     gym_env.reset(seed=0)
     gym_env.action_space.seed(0)
     start = time.perf_counter()
@@ -141,7 +144,7 @@ def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset
     if baseline:
         spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
                                                                         **PREVIOUS_SETTING["ppo"]}})
-    with standalone_run_folder() as folder, (stock_sb3() if baseline else contextlib.nullcontext()):
+    with standalone_run_folder() as folder, (stock_code() if baseline else contextlib.nullcontext()):
         start = time.perf_counter()
         result = run_one(spec, folder,
                          side_by_side_eval=PREVIOUS_SETTING["side_by_side_eval"] if baseline else True)

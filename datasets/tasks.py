@@ -7,6 +7,7 @@ from functools import lru_cache
 import gymnasium as gym
 import yaml
 
+from datasets import fast_envs
 from datasets.errors import UserError, unknown
 from datasets.paths import DATASETS_CONFIG_DIR
 from datasets.settings import check_settings
@@ -27,7 +28,8 @@ class Task:
     expert_velocity: float | None = None  # the shipped expert's mean forward velocity, m/s
 
     def make_env(self, **kwargs) -> gym.Env:
-        return gym.make(self.gym_id, max_episode_steps=self.max_episode_steps, **kwargs)
+        """The gymnasium env, with the same numbers from less Python where `fast_envs` has its class."""
+        return fast_envs.make(self.gym_id, max_episode_steps=self.max_episode_steps, **kwargs)
 
     def normalize(self, ret: float, expert_return: float | None = None) -> float:
         """(R - R_random) / (R_expert - R_random), with our expert unless `expert_return` is given

@@ -10,7 +10,7 @@ import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from algorithms.base import env_settings
-from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, direct_fused_adam_step, stock_sb3
+from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, direct_fused_adam_step, stock_code
 from algorithms.core.loop import make_ppo, make_vec_env
 from datasets.tasks import get_task
 
@@ -22,7 +22,7 @@ def _short_hopper():
 
 def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
     torch.set_num_threads(1)
-    with stock_sb3() if stock else nullcontext():
+    with stock_code() if stock else nullcontext():
         _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=5)
         model = make_ppo(norm, cfg, seed=5)
         model.learn(steps)
@@ -65,7 +65,7 @@ def test_the_deterministic_action_is_sb3s_predict_bit_for_bit():
     assert (np.abs(model.predict_deterministic(rng.normal(size=(64, 11)))) == 1).any()
     calls, predict = [], model.predict
     model.predict = lambda *args, **kwargs: (calls.append(1), predict(*args, **kwargs))[1]
-    with stock_sb3():  # the baseline times SB3's own predict
+    with stock_code():  # the baseline times SB3's own predict
         np.testing.assert_array_equal(model.predict_deterministic(obs), predict(obs, deterministic=True)[0])
     assert calls == [1]
 
@@ -115,7 +115,7 @@ def test_whole_runs_are_identical_with_sb3s_own_code(tiny_root, use_root, tmp_pa
     curves = []
     for stock in (False, True):
         out = tmp_path / ("stock" if stock else "fast")
-        with stock_sb3() if stock else nullcontext():
+        with stock_code() if stock else nullcontext():
             result = run_one(spec, out)
         assert result["status"] == "ok", result.get("error")
         run = out / "runs" / spec.run_id

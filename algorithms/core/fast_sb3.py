@@ -17,8 +17,9 @@ target_kl); anything else falls back to SB3's own `train`.
 `ListDummyVecEnv` is SB3's DummyVecEnv without the `deepcopy` of every step's info dicts (~5% of
 a run): each env step returns fresh dicts, so a shallow copy of the list hands out the same values.
 
-`stock_sb3()` switches both back to SB3's own code: what `bench perf --whole-run --baseline` times
-as the implementation before issue 14, and what the bit-for-bit tests compare against.
+`stock_code()` switches both back to SB3's own code, and the envs to gymnasium's own classes
+(`datasets/fast_envs.py`): what `bench perf --whole-run --baseline` times as the implementation
+before issue 14, and what the bit-for-bit tests compare against.
 """
 from __future__ import annotations
 
@@ -36,6 +37,8 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
+
+from datasets import fast_envs
 
 BUFFER_FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "returns")
 LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
@@ -227,11 +230,12 @@ class ListDummyVecEnv(DummyVecEnv):
 
 
 @contextlib.contextmanager
-def stock_sb3() -> Iterator[None]:
-    """Run SB3's own PPO.train and DummyVecEnv.step_wait inside this block (same numbers, slower)."""
-    saved = FastPPO.enabled, ListDummyVecEnv.enabled
-    FastPPO.enabled = ListDummyVecEnv.enabled = False
+def stock_code() -> Iterator[None]:
+    """Run SB3's own PPO.train and DummyVecEnv.step_wait, and build gymnasium's own env classes
+    (`datasets/fast_envs.py`), inside this block: the same numbers, slower."""
+    saved = FastPPO.enabled, ListDummyVecEnv.enabled, fast_envs.FAST_ENVS_ENABLED
+    FastPPO.enabled = ListDummyVecEnv.enabled = fast_envs.FAST_ENVS_ENABLED = False
     try:
         yield
     finally:
-        FastPPO.enabled, ListDummyVecEnv.enabled = saved
+        FastPPO.enabled, ListDummyVecEnv.enabled, fast_envs.FAST_ENVS_ENABLED = saved
