@@ -52,13 +52,11 @@ def _split(demos: Demonstrations, n_first: int) -> tuple[dict, dict]:
 
 
 def _half_and_half(a: dict, b: dict, seed: int) -> dict:
-    """As many rows of `a` as `b` has (drawn without replacement), then all of `b`'s; with
-    `oracle_weight` 1 for the rows of `a` (the expert half), 0 for those of `b`."""
+    """As many rows of `a` as `b` has (drawn without replacement), then all of `b`'s."""
     n = min(len(a["observations"]), len(b["observations"]))
     rows = np.random.default_rng([seed, 11]).choice(len(a["observations"]), n, replace=False)
     keys = ("observations", "next_observations", "actions")
-    return {**{k: np.concatenate([a[k][rows], b[k][:n]]) for k in keys},
-            "oracle_weight": np.r_[np.ones(n), np.zeros(n)].astype(np.float32)}
+    return {k: np.concatenate([a[k][rows], b[k][:n]]) for k in keys}
 
 
 def probe_data(env: str, noise: str, seed: int, imitator: str, holdout_episodes: int = 10,
@@ -105,10 +103,8 @@ def make_model(env: str, data: ProbeData, seed: int, algo: str = "dida", overrid
 
 def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
               auc_rounds: tuple[int, ...] = (), overrides: dict | None = None, algo: str = "dida",
-              horizon: int = QUICK_ROUNDS, data: ProbeData | None = None, oracle: bool = False) -> dict:
-    """Train the reward model alone for `rounds` rounds; progress q = round / horizon (capped at 1).
-    `oracle` (mixed pool only): the batch carries `alignment_weight`, 1 on the pool's expert rows
-    and 0 on its random ones, which D_n's losses use as per-row weights on the imitator rows."""
+              horizon: int = QUICK_ROUNDS, data: ProbeData | None = None) -> dict:
+    """Train the reward model alone for `rounds` rounds; progress q = round / horizon (capped at 1)."""
     torch.manual_seed(seed)
     data = data or probe_data(env, noise, seed, imitator,
                               anchor=ALGORITHMS[algo].config(env)["anchor"] if overrides is None
@@ -120,10 +116,6 @@ def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
     for r in range(1, rounds + 1):
         rows = rng.integers(len(pool["observations"]), size=n)
         batch = {k: pool[k][rows] for k in ("observations", "next_observations")}
-        if oracle:
-            if "oracle_weight" not in pool:
-                raise ValueError("the oracle weight needs the mixed imitator pool")
-            batch["alignment_weight"] = pool["oracle_weight"][rows]
         stats = model.update(batch, progress=min(1.0, (r - 1) / horizon))
         # D_p's accuracy on imitator rows is absent on rounds without any (alpha 0)
         trajectory.append({k: stats.get(k, float("nan")) for k in (
@@ -157,8 +149,6 @@ def main() -> None:
     parser.add_argument("--imitator", default="random,expert")
     parser.add_argument("--rounds", type=int, default=300)
     parser.add_argument("--at", default="1,13,50,150,300", help="rounds to report (AUC measured there)")
-    parser.add_argument("--oracle", action="store_true",
-                        help="mixed pool: D_n's imitator rows weighted 1 (expert half) / 0 (random half)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="a reward-model setting (YAML value), repeatable")
     args = parser.parse_args()
@@ -169,9 +159,8 @@ def main() -> None:
         for seed in (int(s) for s in args.seeds.split(",")):
             for imitator in args.imitator.split(","):
                 t0 = time.time()
-                res = run_probe(args.env, noise, seed, imitator, args.rounds, at, overrides or None, args.algo,
-                                oracle=args.oracle)
-                print(json.dumps({**summary(res, at), "settings": overrides, "oracle": args.oracle,
+                res = run_probe(args.env, noise, seed, imitator, args.rounds, at, overrides or None, args.algo)
+                print(json.dumps({**summary(res, at), "settings": overrides,
                                   "seconds": round(time.time() - t0, 1)}), flush=True)
 
 

@@ -188,15 +188,6 @@ class DomainAdversarialRewardModel:
         s_a, s_a2 = self.anchor[0][idx], self.anchor[1][idx]
         rows = self._rows(len(imitator_obs), n)
         s_i, s_i2 = imitator_obs[rows], imitator_next[rows]
-        # optional per-row weights of the imitator rows in D_n's losses (partial domain adaptation;
-        # the probe's oracle: 1 for clean expert rows, 0 for random ones); absent: unweighted, as before
-        w_round = (as_tensor(batch["alignment_weight"])[rows] if "alignment_weight" in batch else None)
-        scope = cfg.get("alignment_weight_scope", "all")  # all: D_n's fits, p_acc and the reversed loss
-        if scope not in ("all", "adversarial"):
-            raise ValueError(f"unknown alignment_weight_scope {scope!r}; valid: all, adversarial")
-        weight_norm = cfg.get("alignment_weight_norm", "total")  # total: the imitator rows keep their total weight
-        if weight_norm not in ("total", "drop"):
-            raise ValueError(f"unknown alignment_weight_norm {weight_norm!r}; valid: total, drop")
         domains = ("imitator", "imitator", "noisy", "noisy", "noisy", "noisy")
 
         def embed_all(sel=None):
@@ -211,37 +202,14 @@ class DomainAdversarialRewardModel:
             labels = torch.cat([torch.zeros(2 * len(z_i)), torch.ones(4 * len(z_e))])
             return z, labels
 
-        def noise_weights(w_i, labels):
-            """Per-row weights of a D_n batch (None when unweighted): the imitator rows' w_i, scaled
-            so their total stays their count (`total`), noisy rows 1; `drop` keeps w_i as given and
-            the loss divides by the total weight (the weight-0 rows dropped from the batch)."""
-            if w_i is None:
-                return None
-            n_imitator = int((labels == 0).sum())
-            w_i = w_i.repeat(n_imitator // len(w_i))  # (z_i, z_i2) rows with single states
-            if weight_norm == "total":
-                w_i = w_i * (n_imitator / w_i.sum().clamp_min(1e-12))
-            return torch.cat([w_i, torch.ones(len(labels) - n_imitator)])
-
-        def weighted_bce(logits, labels, w):
-            if w is None:
-                return F.binary_cross_entropy_with_logits(logits, labels)
-            return (F.binary_cross_entropy_with_logits(logits, labels, reduction="none") * w).sum() / w.sum()
-
-        def weighted_accuracy(logits, labels, w):
-            if w is None:
-                return noise_accuracy(logits, labels)
-            return float((((logits > 0).float() == labels).float() * w).sum() / w.sum())
-
         # 1. D_n (labels: imitator 0, expert and anchor 1) on the round's embeddings, G_f fixed;
         #    p_acc first on the fresh embeddings, before D_n has seen them
         with torch.no_grad():
             fresh = embed_all()
             z_fixed, labels = noise_batch(*fresh)
-            w_fixed = noise_weights(w_round, labels) if scope == "all" else None
             logits_before = self.noise_disc(z_fixed)
-            p_acc_before = weighted_accuracy(logits_before, labels, w_fixed)
-            noise_loss = weighted_bce(logits_before, labels, w_fixed)
+            p_acc_before = noise_accuracy(logits_before, labels)
+            noise_loss = F.binary_cross_entropy_with_logits(logits_before, labels)
         adversary = self.noise_disc
         updated = self.noise_disc_due()
         if updated:
@@ -249,18 +217,17 @@ class DomainAdversarialRewardModel:
                 adversary = copy.deepcopy(self.noise_disc).requires_grad_(False)
             m = cfg.get("noise_disc_minibatch_size")
             for _ in range(cfg["noise_disc_updates"]):
-                z_step, labels_step, w_step = z_fixed, labels, w_fixed
+                z_step, labels_step = z_fixed, labels
                 if m is not None and m < len(z_fixed):
                     sel = torch.randperm(len(z_fixed), generator=self.generator)[:m]
                     z_step, labels_step = z_fixed[sel], labels[sel]
-                    w_step = None if w_fixed is None else w_fixed[sel]
-                noise_loss = weighted_bce(self.noise_disc(z_step), labels_step, w_step)
+                noise_loss = F.binary_cross_entropy_with_logits(self.noise_disc(z_step), labels_step)
                 self.opt_noise.zero_grad()
                 noise_loss.backward()
                 self.opt_noise.step()
                 self.noise_steps += 1
         with torch.no_grad():
-            p_acc_after = weighted_accuracy(self.noise_disc(z_fixed), labels, w_fixed)
+            p_acc_after = noise_accuracy(self.noise_disc(z_fixed), labels)
         p_acc = p_acc_before if setting(cfg, "p_acc_timing") == "before_update" else p_acc_after
 
         # 2. SAR and the lambda schedule
@@ -287,8 +254,8 @@ class DomainAdversarialRewardModel:
                 self.policy_disc, h_e.detach(), h_mix.detach(), self.generator, target=0.0)
                 if penalty_weight else 0.0)
             z_all, labels_mb = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
-            w_mb = noise_weights(None if w_round is None else (w_round if sel is None else w_round[sel]), labels_mb)
-            adversarial_noise_loss = weighted_bce(adversary(reverse_gradient(z_all, lam)), labels_mb, w_mb)
+            adversarial_noise_loss = F.binary_cross_entropy_with_logits(
+                adversary(reverse_gradient(z_all, lam)), labels_mb)
             self.opt_main.zero_grad()
             if joint:
                 self.opt_noise.zero_grad()
