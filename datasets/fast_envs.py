@@ -41,7 +41,7 @@ class FastHopper(HopperEnv):
         x_position_after = qpos[0]
         x_velocity = (x_position_after - x_position_before) / self._step_dt
 
-        position = qpos[1:] if self._exclude_current_positions_from_observation else qpos.copy()
+        position = qpos[1:] if self._exclude_current_positions_from_observation else qpos
         # np.clip(qvel, -10, 10) for finite and NaN entries alike, without its dispatch
         observation = np.concatenate((position, np.minimum(np.maximum(qvel, -10.0), 10.0)))
 
