@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from gymnasium.envs.mujoco.hopper_v5 import HopperEnv
 
@@ -35,9 +34,7 @@ class FastHopper(HopperEnv):
         x_position_before = qpos[0]
         if np.shape(action) != (self.model.nu,):  # MujocoEnv.do_simulation's check
             raise ValueError(f"Action dimension mismatch. Expected {(self.model.nu,)}, found {np.shape(action)}")
-        self.data.ctrl[:] = action
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        mujoco.mj_rnePostConstraint(self.model, self.data)
+        self._step_mujoco_simulation(action, self.frame_skip)  # gymnasium's own simulation step
         x_position_after = qpos[0]
         x_velocity = (x_position_after - x_position_before) / self._step_dt
 
