@@ -18,7 +18,7 @@ def _same(x, y) -> bool:
         return x.keys() == y.keys() and all(_same(x[k], y[k]) for k in x)
     if isinstance(x, np.ndarray):
         return x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y, equal_nan=True)
-    return type(x) is type(y) and (x == y or (x != x and y != y))
+    return type(x) is type(y) and (x == y or (isinstance(x, float) and np.isnan(x) and np.isnan(y)))  # NaN == NaN
 
 
 def _trace(env: gym.Env, actions: np.ndarray, seed: int) -> list:
