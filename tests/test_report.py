@@ -108,7 +108,7 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
     changed = _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec["config"]["ppo"].update(n_epochs=5))
     run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
     md = (mixed / "report" / "table1.md").read_text()
-    assert "| hopper | shuffle | **136.8 ± 82.4** | configs differ ‡ |" in md  # refused, not averaged
+    assert "| hopper | shuffle | 136.8 ± 82.4 | configs differ ‡ |" in md  # refused, not averaged
     refused = md.split("## Cells refused")[1]
     assert "hopper / shuffle / gail" in refused and changed in refused
     table = pd.read_csv(mixed / "report" / "table1.csv")

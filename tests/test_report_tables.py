@@ -56,3 +56,20 @@ def test_latex_is_booktabs_with_bold():
     tex = table1_latex(cell_table(_runs()))
     assert r"\toprule" in tex and r"\bottomrule" in tex and r"\textbf{2100.0 $\pm$ 100.0}" in tex
     assert "Env & Noise & DIDA & GAIL" in tex
+
+
+def test_bold_needs_a_win_over_doing_nothing_and_a_competitor():
+    """Hopper's standing return is 999.09 (datasets/configs/tasks.yaml): a best of 700 beats no
+    one who stands; a lone unflagged cell among flagged ones is a win."""
+    rows = [dict(env="hopper", noise="normal", algo="sail", seed=0, return_mean=700.0, normalized_return=0.2),
+            dict(env="hopper", noise="normal", algo="bc", seed=0, return_mean=30.0, normalized_return=0.004),
+            dict(env="hopper", noise="shuffle", algo="dida", seed=0, return_mean=1200.0, normalized_return=0.35),
+            dict(env="hopper", noise="shuffle", algo="gail", seed=0, return_mean=995.0, normalized_return=0.29,
+                 stands_still=True)]
+    md = table1_markdown(cell_table(pd.DataFrame(rows)))
+    ours, normalised = md.split("## Normalised")[0], md.split("## Normalised")[1].split("## The paper's")[0]
+    assert "| hopper | normal | — | 700.0 ± 0.0 | — | 30.0 ± 0.0 |" in ours  # nothing bold: no one imitates
+    assert "| hopper | shuffle | **1200.0 ± 0.0** | — | 995.0 ± 0.0 †1/1 | — |" in ours
+    assert "| hopper | normal | — | 0.20 ± 0.00 | — | 0.00 ± 0.00 |" in normalised  # floor 0.29
+    assert "**0.35 ± 0.00**" in normalised
+    assert "beats doing nothing" in ours

@@ -4,7 +4,9 @@ return, the best per row in bold, beside the paper's numbers and our difference 
 A cell with a seed whose policy stands still (`stands_still` in runs.csv, benchmark/standing.py)
 is marked † with the count and is never bold: standing is not imitation. A paper cell at the
 standing level (mean within 5% of the env's standing return, std under 5% of it: SAIL's Hopper
-1021.5 +- 0.3) is marked the same way and never bold either.
+1021.5 +- 0.3) is marked the same way and never bold either. Nor is a row's best cell bold when its
+mean does not beat doing nothing (the env's standing return, or its random return where no standing
+policy is measured): the best of a row where nothing imitates is not a win (Hopper / Normal's 70.8).
 """
 from __future__ import annotations
 
@@ -113,8 +115,9 @@ def paper_stands(env: str, mean: float, std: float) -> bool:
 
 
 def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
-    """Formatted cells with the best (highest mean) of each row in bold; missing cells a dash;
-    cells of standing policies marked and left out of the competition for bold."""
+    """Formatted cells with the best (highest mean) of each row in bold; missing cells a dash.
+    Bold needs a competitor (two or more methods in the row) and a win: cells of standing
+    policies are marked and left out, and the best is bold only above doing nothing."""
     index = {(r.env, r.noise, r.algo): r for r in table.itertuples()}
     grid = []
     for env, noise in rows:
@@ -123,10 +126,23 @@ def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
         finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)
                   and not _marked(fmt, present[a])}
         best = max(finite.values()) if finite else None
+        floor = do_nothing_level(env, normalised=fmt is _normalized)
+        wins = best is not None and len(present) > 1 and (floor is None or best > floor)
         grid.append([fmt(present[a])[0] if a in present else DASH for a in algos])
-        grid[-1] = [f"**{text}**" if a in finite and finite[a] == best and len(finite) > 1 else text
+        grid[-1] = [f"**{text}**" if wins and a in finite and finite[a] == best else text
                     for a, text in zip(algos, grid[-1])]
     return grid
+
+
+def do_nothing_level(env: str, normalised: bool = False) -> float | None:
+    """What a policy earns without imitating: the env's standing return (Hopper pays 1 per step
+    alive), or its random return where no standing policy is measured; None if neither is."""
+    task = tasks()[env]
+    level = task.standing_return if task.standing_return is not None else task.random_return
+    if level is None or not normalised:
+        return level
+    scaled = task.normalize(level)
+    return None if math.isnan(scaled) else scaled
 
 
 def _markdown(header: list[str], body: list[list[str]]) -> str:
@@ -216,7 +232,9 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
     parts = [
         "# Table 1: final return on the clean env (mean ± std over seeds)",
         f"Final return: the trained policy's mean true return over the preset's final evaluation "
-        f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold. "
+        f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold, "
+        f"when it beats doing nothing (the env's standing return; where none is measured, its random "
+        f"return) and another method is in the row. "
         f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
         f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}).",
