@@ -50,17 +50,19 @@ def test_paper_cells_at_the_standing_level_are_marked():
 
 
 def test_standing_cells_are_marked_and_never_bold():
+    """A flagged cell stays out of bold even with the row's highest mean; the best unflagged one
+    (above standing's 999.09, so a win) takes it."""
     rows = []
     for seed in range(2):
-        rows += [dict(env="hopper", noise="gaussian", algo="dida", seed=seed, return_mean=1000.0 + seed,
-                      normalized_return=0.29, stands_still=True),
-                 dict(env="hopper", noise="gaussian", algo="gail", seed=seed, return_mean=700.0,
-                      normalized_return=0.2, stands_still=False),
-                 dict(env="hopper", noise="gaussian", algo="sail", seed=seed, return_mean=600.0,
-                      normalized_return=0.17, stands_still=False)]
+        rows += [dict(env="hopper", noise="gaussian", algo="dida", seed=seed, return_mean=2000.0 + seed,
+                      normalized_return=0.59, stands_still=True),
+                 dict(env="hopper", noise="gaussian", algo="gail", seed=seed, return_mean=1700.0,
+                      normalized_return=0.5, stands_still=False),
+                 dict(env="hopper", noise="gaussian", algo="sail", seed=seed, return_mean=1600.0,
+                      normalized_return=0.47, stands_still=False)]
     md = table1_markdown(cell_table(pd.DataFrame(rows)))
     first = md.split("## Normalised")[0]
-    assert "| gaussian (mu=0, sigma=0.1) | 1000.5 ± 0.5 †2/2 | 600.0 ± 0.0 | **700.0 ± 0.0** |" in first  # dida, sail, gail
+    assert "| gaussian (mu=0, sigma=0.1) | 2000.5 ± 0.5 †2/2 | 1600.0 ± 0.0 | **1700.0 ± 0.0** |" in first  # dida, sail, gail
     paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
     assert "1021.5 ± 0.3 †" in paper and "**1021.5" not in paper
 
