@@ -111,9 +111,10 @@ def test_gail_gradient_penalty_keeps_the_reward_from_vanishing_on_separable_data
 
 def test_a_method_file_can_override_the_shared_ppo_settings():
     from algorithms import get_algorithm
-    gail, dida = get_algorithm("gail").config("hopper")["ppo"], get_algorithm("dida").config("hopper")["ppo"]
-    assert gail["learning_rate_schedule"] == "linear" and "learning_rate_schedule" not in dida
-    assert {k: v for k, v in gail.items() if k != "learning_rate_schedule"} == dida  # the rest shared
+    ppo = {name: get_algorithm(name).config("hopper")["ppo"] for name in ("gail", "dida", "tpil", "sail", "gwil")}
+    assert all(ppo[name]["learning_rate_schedule"] == "linear" for name in ("gail", "dida", "tpil"))
+    assert "learning_rate_schedule" not in ppo["sail"] and "learning_rate_schedule" not in ppo["gwil"]
+    assert {k: v for k, v in ppo["dida"].items() if k != "learning_rate_schedule"} == ppo["sail"]  # the rest shared
 
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():

@@ -35,6 +35,11 @@ default:
   confusion_clip: [0.1, 0.9]
   anchor: shuffle
   snapshot_rounds: [1, 10, 50, 150, 450]
+  ppo:
+    # 3e-4 down to 0 at the end of the budget, as GAIL's (docs/tuning.md, "The learning rate's
+    # schedule"): with the constant rate DIDA under combined noise at `paper` fell from the
+    # expert's level to 0.51 (0.95 with the decay, same seeds); adopted in session 12 [constant]
+    learning_rate_schedule: linear
 swimmer:
   embedding_dim: 7
   noise_disc_updates: 28
