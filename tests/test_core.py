@@ -137,3 +137,22 @@ def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
     assert model.n_envs == 16 and model.policy.optimizer.defaults["fused"] is True
     plain = make_ppo(norm, {**cfg, "adam_fused": False}, seed=0)
     assert not plain.policy.optimizer.defaults["fused"]
+
+
+def test_a_learner_setting_may_be_tuned_for_one_env_and_a_typo_there_fails(tmp_path, monkeypatch):
+    """dida.yaml decays PPO's learning rate on Hopper only (Swimmer's runs keep the constant rate
+    and their run ids); an env's `ppo:` section is checked against the learner's settings."""
+    import algorithms.base as base
+    from algorithms import get_algorithm
+    from benchmark.spec import make_spec
+    from datasets.errors import UserError
+    dida = get_algorithm("dida")
+    assert dida.config("hopper")["ppo"]["learning_rate_schedule"] == "linear"
+    assert "learning_rate_schedule" not in dida.config("swimmer")["ppo"]
+    for name in ("ppo.yaml", "dida.yaml"):
+        (tmp_path / name).write_text((base.CONFIG_DIR / name).read_text())
+    typo = (tmp_path / "dida.yaml").read_text().replace("    learning_rate_schedule: linear", "    learning_rate_schedul: linear")
+    (tmp_path / "dida.yaml").write_text(typo)
+    monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
+    with pytest.raises(UserError, match="learning_rate_schedul"):
+        make_spec("dida", "hopper", "shuffle", 0, "smoke")
