@@ -46,3 +46,21 @@ def test_performance_profile_exact_and_banded():
     # task 1: above -0.1: 4/4, 0.1: 3/4, 0.6: 2/4, 1.0: 0; task 2: 1, 1, 1/2, 0; tasks weigh alike
     assert profile == pytest.approx([1.0, 0.875, 0.5, 0.0])
     assert np.all(low <= profile) and np.all(profile <= high) and low[0] == high[0] == 1.0 and high[3] == 0.0
+
+
+def test_a_method_split_by_preset_is_compared_within_each_preset():
+    """With DIDA at `quick` and `paper` (columns dida@quick, dida@paper), each is compared with the
+    methods run at its own preset: before, the section was skipped ("no dida runs")."""
+    import pandas as pd
+
+    from benchmark.report.build import stats_markdown
+    rows = [dict(env="hopper", noise="combined", algo=algo, preset=preset, seed=seed, normalized_return=score,
+                 return_mean=3000.0 * score, stands_still=False)
+            for seed in range(2) for algo, preset, score in
+            [("dida@quick", "quick", 0.9), ("dida@paper", "paper", 0.5), ("gail", "quick", 0.3 + 0.7 * seed)]]
+    md = stats_markdown(pd.DataFrame(rows))
+    assert "skipped" not in md
+    quick = md.split("## Probability that dida@quick improves on each method")[1].split("## Probability")[0]
+    assert "| gail | 1 | 0.500 " in quick and "dida@paper" not in quick  # 0.9 beats 0.3, loses to 1.0
+    paper = md.split("## Probability that dida@paper improves on each method")[1].split("## Probability")[0]
+    assert "`paper` preset" in paper and "| gail" not in paper and "| dida@quick" not in paper

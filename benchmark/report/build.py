@@ -40,28 +40,32 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
         lines.append(f"| {algo} | {len(tasks)} | {sum(len(t) for t in tasks)} | {int(standing.get(algo, 0))} "
                      f"| {aggregate(tasks, iqm):.3f} {_interval(tasks, iqm)} "
                      f"| {aggregate(tasks, mean):.3f} {_interval(tasks, mean)} |")
-    lines += ["", f"## Probability that {reference} improves on each method",
-              f"P({reference} > X): over the tasks both have, the chance that a random seed of {reference} "
-              "scores above a random seed of X (ties count one half), with a 95% stratified bootstrap interval.", ""]
-    if reference not in set(runs.algo):
-        lines.append(f"(skipped: no {reference} runs in these results)")
-        return "\n".join(lines) + "\n"
-    lines += [f"| X | common tasks | P({reference} > X) [95% CI] |", "|---|---|---|"]
-    ref_cells = set(zip(runs[runs.algo == reference].env, runs[runs.algo == reference].noise))
-    for algo in method_order(runs.algo):
-        if algo == reference:
-            continue
-        common = sorted(ref_cells & set(zip(runs[runs.algo == algo].env, runs[runs.algo == algo].noise)))
-        if not common:
-            lines.append(f"| {algo} | 0 | — |")
-            continue
-        x, y = task_scores(runs, reference, common), task_scores(runs, algo, common)
-        p = probability_of_improvement(x, y)
-        if interval_informative(x, y):
-            lo, hi = probability_of_improvement_interval(x, y)
-            lines.append(f"| {algo} | {len(common)} | {p:.3f} [{lo:.3f}, {hi:.3f}] |")
-        else:
-            lines.append(f"| {algo} | {len(common)} | {p:.3f} {NOT_INFORMATIVE} |")
+    preset = runs.groupby("algo").preset.first()  # one per column: a method run at several is split by it
+    references = [c for c in method_order(runs.algo) if c == reference or c.startswith(f"{reference}@")]
+    if not references:
+        lines += ["", f"## Probability that {reference} improves on each method",
+                  f"(skipped: no {reference} runs in these results)"]
+    for ref in references:  # each preset's runs against the methods run at that preset only
+        lines += ["", f"## Probability that {ref} improves on each method",
+                  f"P({ref} > X): over the tasks both have, at the `{preset[ref]}` preset, the chance that a "
+                  f"random seed of {ref} scores above a random seed of X (ties count one half), with a 95% "
+                  "stratified bootstrap interval.", "",
+                  f"| X | common tasks | P({ref} > X) [95% CI] |", "|---|---|---|"]
+        ref_cells = set(zip(runs[runs.algo == ref].env, runs[runs.algo == ref].noise))
+        for algo in method_order(runs.algo):
+            if algo == ref or preset[algo] != preset[ref]:
+                continue
+            common = sorted(ref_cells & set(zip(runs[runs.algo == algo].env, runs[runs.algo == algo].noise)))
+            if not common:
+                lines.append(f"| {algo} | 0 | — |")
+                continue
+            x, y = task_scores(runs, ref, common), task_scores(runs, algo, common)
+            p = probability_of_improvement(x, y)
+            if interval_informative(x, y):
+                lo, hi = probability_of_improvement_interval(x, y)
+                lines.append(f"| {algo} | {len(common)} | {p:.3f} [{lo:.3f}, {hi:.3f}] |")
+            else:
+                lines.append(f"| {algo} | {len(common)} | {p:.3f} {NOT_INFORMATIVE} |")
     return "\n".join(lines) + "\n"
 
 
