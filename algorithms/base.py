@@ -51,12 +51,8 @@ def env_settings(file: str, env: str) -> dict[str, Any]:
 
 def check_section(default: dict[str, Any], section: dict[str, Any], where: str) -> None:
     """A per-env section names only settings of `default:` and gives each a value of its type (an
-    integer where a float is expected is fine): a typo fails when the spec is made, not in a run.
-    A method's `ppo:` section may appear in an env's section alone (a learner setting tuned for
-    that env): its keys are the learner's, checked with the resolved settings (datasets/settings.py)."""
+    integer where a float is expected is fine): a typo fails when the spec is made, not in a run."""
     for key, value in section.items():
-        if key == "ppo" and key not in default and isinstance(value, dict):
-            continue
         if key not in default:
             raise ValueError(f"{where}: unknown setting {key!r}; valid: {', '.join(sorted(default))}")
         expected = default[key]

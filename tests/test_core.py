@@ -111,10 +111,9 @@ def test_gail_gradient_penalty_keeps_the_reward_from_vanishing_on_separable_data
 
 def test_a_method_file_can_override_the_shared_ppo_settings():
     from algorithms import get_algorithm
-    ppo = {name: get_algorithm(name).config("hopper")["ppo"] for name in ("gail", "dida", "tpil", "sail", "gwil")}
-    assert all(ppo[name]["learning_rate_schedule"] == "linear" for name in ("gail", "dida", "tpil"))
-    assert "learning_rate_schedule" not in ppo["sail"] and "learning_rate_schedule" not in ppo["gwil"]
-    assert {k: v for k, v in ppo["dida"].items() if k != "learning_rate_schedule"} == ppo["sail"]  # the rest shared
+    gail, dida = get_algorithm("gail").config("hopper")["ppo"], get_algorithm("dida").config("hopper")["ppo"]
+    assert gail["learning_rate_schedule"] == "linear" and "learning_rate_schedule" not in dida
+    assert {k: v for k, v in gail.items() if k != "learning_rate_schedule"} == dida  # the rest shared
 
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
@@ -137,22 +136,3 @@ def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
     assert model.n_envs == 16 and model.policy.optimizer.defaults["fused"] is True
     plain = make_ppo(norm, {**cfg, "adam_fused": False}, seed=0)
     assert not plain.policy.optimizer.defaults["fused"]
-
-
-def test_a_learner_setting_may_be_tuned_for_one_env_and_a_typo_there_fails(tmp_path, monkeypatch):
-    """dida.yaml decays PPO's learning rate on Hopper only (Swimmer's runs keep the constant rate
-    and their run ids); an env's `ppo:` section is checked against the learner's settings."""
-    import algorithms.base as base
-    from algorithms import get_algorithm
-    from benchmark.spec import make_spec
-    from datasets.errors import UserError
-    dida = get_algorithm("dida")
-    assert dida.config("hopper")["ppo"]["learning_rate_schedule"] == "linear"
-    assert "learning_rate_schedule" not in dida.config("swimmer")["ppo"]
-    for name in ("ppo.yaml", "dida.yaml"):
-        (tmp_path / name).write_text((base.CONFIG_DIR / name).read_text())
-    typo = (tmp_path / "dida.yaml").read_text().replace("    learning_rate_schedule: linear", "    learning_rate_schedul: linear")
-    (tmp_path / "dida.yaml").write_text(typo)
-    monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
-    with pytest.raises(UserError, match="learning_rate_schedul"):
-        make_spec("dida", "hopper", "shuffle", 0, "smoke")

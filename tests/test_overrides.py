@@ -44,16 +44,16 @@ def test_an_override_changes_the_id_and_the_config_and_types_are_kept():
 
 
 def test_a_setting_left_at_its_default_can_be_set_and_only_then_enters_the_config():
-    """sail.yaml leaves ppo.learning_rate_schedule at LearnerSettings' default (constant): --set
+    """dida.yaml leaves ppo.learning_rate_schedule at LearnerSettings' default (constant): --set
     may change it; the plain spec does not gain the key, so committed run ids stay."""
-    plain = make_spec("sail", "hopper", "shuffle", 0, "smoke")
+    plain = make_spec("dida", "hopper", "shuffle", 0, "smoke")
     assert "learning_rate_schedule" not in plain.config["ppo"]
-    linear = make_spec("sail", "hopper", "shuffle", 0, "smoke",
+    linear = make_spec("dida", "hopper", "shuffle", 0, "smoke",
                        overrides=parse_overrides(["ppo.learning_rate_schedule=linear"]))
     assert linear.config["ppo"]["learning_rate_schedule"] == "linear"
     assert linear.overrides == {"ppo.learning_rate_schedule": "linear"} and linear.run_id != plain.run_id
     with pytest.raises(UserError, match="learning_rate_schedule is 'cosine'; valid: constant, linear"):
-        make_spec("sail", "hopper", "shuffle", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
+        make_spec("dida", "hopper", "shuffle", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
 
 
 @pytest.mark.parametrize("item, fragment", [

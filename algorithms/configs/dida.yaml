@@ -35,15 +35,6 @@ default:
   confusion_clip: [0.1, 0.9]
   anchor: shuffle
   snapshot_rounds: [1, 10, 50, 150, 450]
-hopper:
-  ppo:
-    # 3e-4 down to 0 at the end of the budget, as GAIL's everywhere (docs/tuning.md, "The
-    # learning rate's schedule"): on Hopper, with the constant rate, DIDA under combined noise
-    # at `paper` fell from the expert's level to 0.51; with the decay the same seeds gave 0.95.
-    # Swimmer keeps the constant rate until it is measured there: at `quick` every PPO-based
-    # method on Swimmer is short of budget (PPO on the true reward: 0.24), the case where a
-    # decaying rate could cost learning. Adopted in session 12 [constant]
-    learning_rate_schedule: linear
 swimmer:
   embedding_dim: 7
   noise_disc_updates: 28
