@@ -39,7 +39,7 @@ def cmd_list(args) -> int:
     section("noise types", [(n.name, n.description + ("" if n.in_paper else " [beyond paper]"))
                             for n in NOISES.values()])
     section("anchor buffers", list(ANCHORS.items()))
-    from benchmark.costs import core_seconds
+    from benchmark.costs import core_seconds, other_machine_note
 
     quick, paper = PRESETS["quick"], PRESETS["paper"]
 
@@ -51,6 +51,8 @@ def cmd_list(args) -> int:
 
     section("algorithms (`--algo all` runs the methods; cost measured per method, benchmark/costs.py)",
             [(a.name, f"[{a.kind}] {a.description} ({cost(a)})") for a in ALGORITHMS.values()])
+    if note := other_machine_note():
+        print(f"{note}\n")
     section("presets", [(p.name, p.summary()) for p in PRESETS.values()])
     section("suites", [(s.name, s.summary()) for s in suites().values()])
     return 0

@@ -3,6 +3,7 @@ cli.py holds the entry point and the commands about data (list, expert, data, re
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 from benchmark.paths import results_root
@@ -226,8 +227,11 @@ def cmd_run(args) -> int:
     specs = grid_specs(grid, args.preset, args.steps, overrides, label, dataset)
     check_datasets(specs)
     if args.dry_run:
+        from benchmark.costs import other_machine_note
         from benchmark.sweep import dry_run
         print(dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers)))
+        if note := other_machine_note():
+            print(note, file=sys.stderr)
         return 0
     return run_sweep(specs, out.resolve(), args.workers, args.backend, options)
 

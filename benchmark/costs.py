@@ -53,6 +53,19 @@ def measured_on() -> str:
     return _measured()["machine"]
 
 
+def other_machine_note() -> str | None:
+    """A line for estimates made on a machine other than the one that measured the prices: a price
+    carries over between CPUs only roughly (DIDA at `quick`, two runs side by side, took 3-4x its
+    price on an AMD EPYC VM against the Intel Xeon VM that measured it: docs/tuning.md)."""
+    from benchmark.perf import machine
+
+    here = machine()
+    if here == measured_on():
+        return None
+    return (f"note: this machine ({here}) did not measure these prices, so they are a rough guide here; "
+            "`bench perf --whole-run --save-costs` measures its own")
+
+
 def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Core-seconds per 100k env steps per method, from the runs' own wall time (one core each)."""
     online = runs[(runs.budget_unit == "env_steps") & (runs.env_steps > 0)]

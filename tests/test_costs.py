@@ -29,3 +29,13 @@ def test_cost_table_from_wall_time():
                          "env_steps": [300_000, 200_000, 0], "wall_s": [120.0, 100.0, 60.0]})
     table = cost_table(runs)
     assert table.to_dict("records") == [{"algo": "gail", "env": "hopper", "runs": 2, "core_s_per_100k_env_steps": 45.0}]
+
+
+def test_estimates_on_another_machine_say_so(monkeypatch):
+    import benchmark.perf
+    from benchmark.costs import measured_on, other_machine_note
+    monkeypatch.setattr(benchmark.perf, "machine", lambda: measured_on())
+    assert other_machine_note() is None
+    monkeypatch.setattr(benchmark.perf, "machine", lambda: "Some CPU, 64 cores, Linux, torch 2.13.0+cpu, 1 thread")
+    assert other_machine_note().startswith("note: this machine (Some CPU, 64 cores, Linux, torch 2.13.0+cpu, 1 thread) "
+                                           "did not measure these prices")
