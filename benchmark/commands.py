@@ -116,7 +116,8 @@ def cmd_perf(args) -> int:
     import json
 
     from algorithms import ALGORITHMS
-    from benchmark.perf import machine, measure
+    from benchmark.machine import machine
+    from benchmark.perf import measure
     from benchmark.sweep import expand
     from datasets.tasks import get_task
 
@@ -150,7 +151,8 @@ def cmd_perf(args) -> int:
 def _whole_run_report(args, algos: list[str]) -> int:
     import json
 
-    from benchmark.perf import machine, measure_whole_runs
+    from benchmark.machine import machine
+    from benchmark.perf import measure_whole_runs
     from benchmark.presets import get_preset
     from datasets.noise import canonical_noise
 

@@ -57,7 +57,7 @@ def other_machine_note() -> str | None:
     """A line for estimates made on a machine other than the one that measured the prices: a price
     carries over between CPUs only roughly (DIDA at `quick`, two runs side by side, took 3-4x its
     price on an AMD EPYC VM against the Intel Xeon VM that measured it: docs/tuning.md)."""
-    from benchmark.perf import machine
+    from benchmark.machine import machine
 
     here = machine()
     if here == measured_on():

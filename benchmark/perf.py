@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import os
-import platform
 import tempfile
 import time
 from pathlib import Path
@@ -28,6 +26,7 @@ import yaml
 from algorithms import get_algorithm
 from algorithms.base import env_settings
 from algorithms.core.fast_sb3 import stock_code
+from benchmark.machine import machine
 from benchmark.presets import get_preset
 from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
@@ -114,17 +113,6 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
                    "samples": [round(x, 1) for x in v]} for name, v in samples.items()}
 
 
-def machine() -> str:
-    """The CPU model (from /proc/cpuinfo where there is one), core count, OS and torch: what a
-    throughput figure was measured on."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                 if line.startswith("model name")]
-        cpu = names[0] if names else cpu
-    except OSError:
-        pass
-    return f"{cpu}, {os.cpu_count()} cores, {platform.system()}, torch {torch.__version__}, 1 thread"
 
 
 # The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain

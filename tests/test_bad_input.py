@@ -134,7 +134,7 @@ def test_non_finite_noise_parameters_are_refused(refused, tmp_path, noise):
 def test_the_readmes_noise_syntax_works_in_run(bench, tmp_path):
     code, err = bench(*RUN[:6], "gaussian:sigma=0.5,mu=0,shuffle", "--seeds", "1", "--preset", "smoke",
                       "--dry-run", "--out", tmp_path / "s")
-    assert code == 0 and "2 runs" in err[-1] if err else code == 0
+    assert code == 0 and all(line.startswith("note: this machine") for line in err), err  # at most the price note
 
 
 def test_huge_seed_counts_are_refused_at_once(refused, tmp_path):

@@ -32,10 +32,10 @@ def test_cost_table_from_wall_time():
 
 
 def test_estimates_on_another_machine_say_so(monkeypatch):
-    import benchmark.perf
+    import benchmark.machine
     from benchmark.costs import measured_on, other_machine_note
-    monkeypatch.setattr(benchmark.perf, "machine", lambda: measured_on())
+    monkeypatch.setattr(benchmark.machine, "machine", lambda: measured_on())
     assert other_machine_note() is None
-    monkeypatch.setattr(benchmark.perf, "machine", lambda: "Some CPU, 64 cores, Linux, torch 2.13.0+cpu, 1 thread")
+    monkeypatch.setattr(benchmark.machine, "machine", lambda: "Some CPU, 64 cores, Linux, torch 2.13.0+cpu, 1 thread")
     assert other_machine_note().startswith("note: this machine (Some CPU, 64 cores, Linux, torch 2.13.0+cpu, 1 thread) "
                                            "did not measure these prices")
