@@ -25,7 +25,7 @@ from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, ada
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
-from datasets.anchor import random_anchor, shuffle_anchor, shuffle_reverse_anchor
+from datasets.anchor import random_anchor, shuffle_anchor
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 
@@ -34,7 +34,7 @@ PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
 EncoderInput = Literal["shared", "per_domain"]
-Anchor = Literal["shuffle", "random", "shuffle-reverse"]  # datasets/anchor.py's ANCHORS
+Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
 @dataclass(frozen=True)
@@ -315,9 +315,7 @@ def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.
         return shuffle_anchor(expert, ctx.seed)
     if kind == "random":
         return random_anchor(ctx.task.name, ctx.noise, ctx.seed, len(expert["observations"]))
-    if kind == "shuffle-reverse":
-        return shuffle_reverse_anchor(expert, ctx.seed)
-    raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle, shuffle-reverse")
+    raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle")
 
 
 def train(ctx: RunContext) -> None:

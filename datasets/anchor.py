@@ -21,7 +21,6 @@ from datasets.tasks import get_task
 ANCHORS = {
     "shuffle": "noisy expert transitions with s and s' permuted independently (DIDA)",
     "random": "random-policy rollouts in the clean env, through the same noise operator (TPIL)",
-    "shuffle-reverse": "half shuffle's broken pairs, half the noisy expert's pairs reversed in time (s', s)",
 }
 
 
@@ -40,19 +39,6 @@ def shuffle_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndar
     return {"observations": noisy["observations"][first],
             "next_observations": noisy["next_observations"][second],
             "actions": noisy["actions"][first]}
-
-
-def shuffle_reverse_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndarray]:
-    """Half the rows `shuffle_anchor`'s, half the noisy expert's transitions reversed, (s', s):
-    consistent neighbours, not the expert's motion, and a pair held still is its own reverse."""
-    broken = shuffle_anchor(noisy, seed)
-    n = len(noisy["observations"])
-    rows = np.random.default_rng([seed, 0xBEEF]).permutation(n)[: n // 2]
-    out = {k: v.copy() for k, v in broken.items()}
-    out["observations"][rows] = noisy["next_observations"][rows]
-    out["next_observations"][rows] = noisy["observations"][rows]
-    out["actions"][rows] = noisy["actions"][rows]
-    return out
 
 
 @lru_cache(maxsize=4)
