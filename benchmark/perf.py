@@ -113,8 +113,6 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
                    "samples": [round(x, 1) for x in v]} for name, v in samples.items()}
 
 
-
-
 # The shared learner setting before issue 14 (one env, minibatches of 64, learning rate 3e-4, plain
 # Adam, episodes evaluated one after another at batch size 1, SB3's own PPO update and
 # DummyVecEnv): what `--baseline` times.

@@ -131,10 +131,13 @@ def test_non_finite_noise_parameters_are_refused(refused, tmp_path, noise):
     refused("must be a finite number", *RUN[:6], noise, "--seeds", "1", "--out", tmp_path / "s")
 
 
-def test_the_readmes_noise_syntax_works_in_run(bench, tmp_path):
-    code, err = bench(*RUN[:6], "gaussian:sigma=0.5,mu=0,shuffle", "--seeds", "1", "--preset", "smoke",
-                      "--dry-run", "--out", tmp_path / "s")
-    assert code == 0 and all(line.startswith("note: this machine") for line in err), err  # at most the price note
+def test_the_readmes_noise_syntax_works_in_run(tiny_root, use_root, capsys, tmp_path):
+    use_root(tiny_root)
+    code = main([*RUN[:6], "gaussian:sigma=0.5,mu=0,shuffle", "--seeds", "1", "--preset", "smoke",
+                 "--dry-run", "--out", str(tmp_path / "s")])
+    out, err = capsys.readouterr()
+    assert code == 0 and "bench run --dry-run: 2 runs," in out  # two noises: the Gaussian and shuffle
+    assert all(line.startswith("note: this machine") for line in err.strip().splitlines()), err  # at most the price note
 
 
 def test_huge_seed_counts_are_refused_at_once(refused, tmp_path):
