@@ -89,7 +89,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import ot
 from scipy.spatial.distance import cdist
 from scipy.special import expit
 from stable_baselines3.common.running_mean_std import RunningMeanStd
@@ -110,6 +109,7 @@ def normalised_distances(points: np.ndarray, scale: float | None = None) -> np.n
 
 def gw_coupling(da: np.ndarray, de: np.ndarray) -> np.ndarray:
     """The GW coupling between two sets of points given their distance matrices, uniform marginals."""
+    import ot  # here, not at the top: POT pulls in scikit-learn (~1.7 s), which every other command would pay
     p, q = ot.unif(len(da)), ot.unif(len(de))
     return ot.gromov.gromov_wasserstein(da, de, p, q, loss_fun="square_loss")
 

@@ -7,8 +7,15 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
+from threadpoolctl import threadpool_limits
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# Every run computes on one thread (benchmark/runner.py), so a test that compares numbers computed
+# here with a run's must too, whatever ran before it in this process (pytest-xdist's workers run the
+# tests in another order than a plain `pytest`): float sums differ in the last digits across threads.
+torch.set_num_threads(1)
+threadpool_limits(1)
 
 
 def run_bench(*args: str, data_root: Path | None = None, check: bool = False,

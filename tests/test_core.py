@@ -21,7 +21,6 @@ def _short_hopper():
 
 def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     """Relabelling with the true reward (truncation bootstrap re-applied) must reproduce SB3 exactly."""
-    torch.set_num_threads(1)
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
     task = _short_hopper()
     _, bare_env = make_vec_env(task, 1, seed=3)

@@ -15,14 +15,6 @@ from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import shuffle_anchor
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def clean_batch(data, n, seed):
     rows = np.random.default_rng(seed).integers(len(data.imitator["observations"]), size=n)
     return {k: data.imitator[k][rows] for k in ("observations", "next_observations")}

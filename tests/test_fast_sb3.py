@@ -21,7 +21,6 @@ def _short_hopper():
 
 
 def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
-    torch.set_num_threads(1)
     with stock_code() if stock else nullcontext():
         _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=5)
         model = make_ppo(norm, cfg, seed=5)
@@ -110,7 +109,6 @@ def test_whole_runs_are_identical_with_sb3s_own_code(tiny_root, use_root, tmp_pa
     from benchmark.spec import make_spec
 
     use_root(tiny_root)
-    torch.set_num_threads(1)
     spec = make_spec(algo, "hopper", "none", 0, "smoke", steps=3 * 2048)  # three PPO updates
     curves = []
     for stock in (False, True):

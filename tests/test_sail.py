@@ -19,7 +19,6 @@ def ppo_settings() -> dict:
 @pytest.fixture(scope="module")
 def hopper_model():
     torch.manual_seed(0)
-    torch.set_num_threads(1)
     task = get_task("hopper")
     space = task.make_env().action_space
     cfg = {**get_algorithm("sail").config("hopper"), "vae_updates": 600, "inverse_pretrain_steps": 2000,
