@@ -58,6 +58,9 @@ def add_commands(sub) -> None:
                    "through SB3's own PPO update and DummyVecEnv")
     p.add_argument("--preset", default="quick", help="with --whole-run: the evaluation protocol (default quick)")
     p.add_argument("--noise", default="none", help="with --whole-run: the demonstrations' noise (default none)")
+    p.add_argument("--set", dest="overrides", action="append", metavar="KEY=VALUE",
+                   help="with --whole-run: also time each method with a setting changed, as bench run --set "
+                   "(repeatable): a row <algo>[set] beside the defaults', with its speed-up over them")
     p.add_argument("--save-costs", action="store_true",
                    help="with --whole-run: write the measured per-method costs to benchmark/configs/costs.yaml "
                    "(what `bench list` and --dry-run price runs from)")
@@ -133,9 +136,12 @@ def cmd_perf(args) -> int:
                         "(it takes no env steps)")
     if args.repeats < 1:
         raise UserError(f"--repeats must be at least 1, got {args.repeats}")
-    for flag in ("baseline", "save_costs"):
+    for flag in ("baseline", "save_costs", "overrides"):
         if getattr(args, flag) and not args.whole_run:
-            raise UserError(f"--{flag.replace('_', '-')} needs --whole-run (it times complete runs)")
+            name = "--set" if flag == "overrides" else f"--{flag.replace('_', '-')}"
+            raise UserError(f"{name} needs --whole-run (it times complete runs)")
+    if args.overrides and args.save_costs:
+        raise UserError("--save-costs records the default settings' costs; run it without --set")
     if args.whole_run:
         return _whole_run_report(args, algos)
     result = measure(algos, args.env, args.steps, args.repeats)
@@ -151,14 +157,22 @@ def cmd_perf(args) -> int:
 def _whole_run_report(args, algos: list[str]) -> int:
     import json
 
+    from algorithms import ALGORITHMS
     from benchmark.machine import machine
+    from benchmark.overrides import check_overrides, parse_overrides
     from benchmark.perf import measure_whole_runs
     from benchmark.presets import get_preset
     from datasets.noise import canonical_noise
+    from datasets.settings import with_defaults
+    from datasets.tasks import get_task
 
     preset = get_preset(args.preset)
     canonical_noise(args.noise)
-    rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline)
+    overrides = parse_overrides(args.overrides)
+    settable = {a: with_defaults(ALGORITHMS[a].settings, ALGORITHMS[a].config(get_task(args.env).name)) for a in algos}
+    for note in check_overrides(settable, overrides):
+        print(f"bench perf: {note}", file=sys.stderr)
+    rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline, overrides)
     if args.save_costs:
         import yaml
 
@@ -171,9 +185,10 @@ def _whole_run_report(args, algos: list[str]) -> int:
     if args.json:
         print(json.dumps(rows))
         return 0
+    changed = "".join(f", --set {key}={text}" for key, (text, _) in overrides.items())
     print(f"bench perf --whole-run: {args.env}, noise {args.noise}, {args.steps:,} env steps per run with "
           f"{preset.name}'s evaluation ({preset.evaluations} x {preset.eval_episodes} episodes, final "
-          f"{preset.final_eval_episodes}); {machine()}")
+          f"{preset.final_eval_episodes}){changed}; {machine()}")
     print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} "
           f"{'speed-up':>9} {'x ppo':>7} {'reward model s':>15} {'eval s':>7} {'speed-up w/o RM':>16}")
     for name, row in rows.items():
@@ -184,12 +199,14 @@ def _whole_run_report(args, algos: list[str]) -> int:
             print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>11.0f} updates/core-s (offline, "
                   f"{row['core_s_per_1k_updates']:.2f} core-s per 1k updates)")
             continue
-        speedup = f"{row['speedup']:.2f}x" if "speedup" in row else ""
+        speedup = next((f"{row[k]:.2f}x" for k in ("speedup", "speedup_over_defaults") if k in row), "")
         to_ppo = f"{row['ratio_to_ppo']:.2f}" if "ratio_to_ppo" in row else ""
         outside = f"{row['speedup_outside_reward_model']:.2f}x" if "speedup_outside_reward_model" in row else ""
         print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>17.0f} {row['ratio_to_env']:>10.3f} "
               f"{row['core_s_per_100k']:>12.0f} {speedup:>9} {to_ppo:>7} {row['reward_model_s']:>15.1f} "
               f"{row['evaluation_s']:>7.1f} {outside:>16}")
+    if overrides:
+        print("  speed-up: over the previous setting (@baseline); in the [set] rows, over the defaults")
     return 0
 
 

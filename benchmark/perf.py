@@ -27,6 +27,7 @@ from algorithms import get_algorithm
 from algorithms.base import env_settings
 from algorithms.core.fast_sb3 import stock_code
 from benchmark.machine import machine
+from benchmark.overrides import Overrides
 from benchmark.presets import get_preset
 from benchmark.runner import RunContext, run_one, seed_everything
 from benchmark.spec import make_spec
@@ -122,11 +123,12 @@ PREVIOUS_SETTING = {"ppo": {"n_envs": 1, "n_steps": 2048, "batch_size": 64, "lea
 
 
 def whole_run_seconds(algo: str, env: str, noise: str, steps: int | None, preset: str,
-                      baseline: bool) -> tuple[float, dict[str, float]]:
+                      baseline: bool, overrides: Overrides | None = None) -> tuple[float, dict[str, float]]:
     """Wall seconds of one complete run (`run_one`, evaluation included) on one thread, and its
     time split (seconds in the reward model and in evaluation); `steps` None: the preset's budget
-    (what an offline method is timed at)."""
-    spec = make_spec(algo, env, noise, 0, preset, steps=steps)
+    (what an offline method is timed at); `overrides`: `--set`, applied before the baseline's PPO
+    setting."""
+    spec = make_spec(algo, env, noise, 0, preset, steps=steps, overrides=overrides)
     if baseline:
         spec = dataclasses.replace(spec, config={**spec.config, "ppo": {**spec.config["ppo"],
                                                                         **PREVIOUS_SETTING["ppo"]}})
@@ -147,8 +149,9 @@ def warm_up(env: str) -> None:
 
 
 def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, preset: str,
-                       baseline: bool) -> dict[str, dict[str, float]]:
-    """Per method (and per method under the previous setting): wall seconds, budget units per
+                       baseline: bool, overrides: Overrides | None = None) -> dict[str, dict[str, float]]:
+    """Per method (and per method under the previous setting, and with `overrides`, `--set`, as
+    `<algo>[set]` with its speed-up over the defaults beside them): wall seconds, budget units per
     core-second, ratio to the raw env, core-seconds per 100k env steps (per 1k updates offline),
     the seconds spent in the reward model and in evaluation, and the speed-up over the baseline,
     whole and without the reward model's seconds (which the learner setting does not change, so
@@ -160,9 +163,11 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
     for algo in algos:
         offline = get_algorithm(algo).offline
         budget = get_preset(preset).offline_updates if offline else steps
-        settings = [("", False)] + ([("@baseline", True)] if baseline and not offline else [])
-        for suffix, previous in settings:
-            wall, split = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous)
+        settings = [("", False, None)] + ([("@baseline", True, None)] if baseline and not offline else [])
+        if overrides and make_spec(algo, env, noise, 0, preset, overrides=overrides).overrides:
+            settings.append(("[set]", False, overrides))  # only where a key is one of the method's settings
+        for suffix, previous, changed in settings:
+            wall, split = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous, changed)
             row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps",
                    "reward_model_s": split.get("reward_model", 0.0), "evaluation_s": split.get("evaluation", 0.0)}
             if offline:
@@ -175,6 +180,8 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
             new["speedup"] = old["wall_s"] / new["wall_s"]
             new["speedup_outside_reward_model"] = ((old["wall_s"] - old["reward_model_s"])
                                                    / (new["wall_s"] - new["reward_model_s"]))
+        if algo + "[set]" in rows:
+            rows[algo + "[set]"]["speedup_over_defaults"] = rows[algo]["wall_s"] / rows[algo + "[set]"]["wall_s"]
     if "ppo" in rows:  # PPO on the true reward through the core: the whole-run bare-PPO reference
         for name, row in rows.items():
             if row.get("unit") == "env_steps":

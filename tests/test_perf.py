@@ -41,3 +41,33 @@ def test_whole_run_times_complete_runs_beside_the_previous_setting(tiny_root):
 
 def test_baseline_needs_whole_run(tiny_root):
     assert_user_error(run_bench("perf", "--algo", "gail", "--baseline", data_root=tiny_root), "--whole-run")
+
+
+def test_whole_run_times_the_settings_set_on_the_command_line(monkeypatch):
+    """`--set` reaches the spec that is timed (under the baseline's PPO setting too), as a row of
+    its own beside the defaults', only for the methods that have the setting."""
+    from benchmark import perf
+    seen = []
+
+    def fake_run_one(spec, folder, side_by_side_eval):
+        seen.append((spec.algo, spec.config.get("noise_disc_minibatch_size"), spec.config["ppo"]["n_envs"],
+                     spec.overrides))
+        return {"status": "ok", "time_split_s": {}}
+
+    monkeypatch.setattr(perf, "run_one", fake_run_one)
+    overrides = {"noise_disc_minibatch_size": ("2048", 2048)}
+    perf.whole_run_seconds("dida", "hopper", "none", 2048, "smoke", True, overrides)
+    assert seen.pop() == ("dida", 2048, perf.PREVIOUS_SETTING["ppo"]["n_envs"], {"noise_disc_minibatch_size": 2048})
+    rows = perf.measure_whole_runs(["dida", "gail"], "hopper", "none", 2048, "smoke", False, overrides)
+    assert list(rows) == ["env_random_actions", "dida", "dida[set]", "gail"]
+    assert [s[:2] for s in seen] == [("dida", None), ("dida", 2048), ("gail", None)]
+    assert rows["dida[set]"]["speedup_over_defaults"] == rows["dida"]["wall_s"] / rows["dida[set]"]["wall_s"]
+
+
+def test_perf_set_bad_input(tiny_root):
+    assert_user_error(run_bench("perf", "--algo", "dida", "--set", "lambda0=1", data_root=tiny_root),
+                      "--set needs --whole-run")
+    assert_user_error(run_bench("perf", "--algo", "dida", "--whole-run", "--save-costs", "--set", "lambda0=1",
+                                data_root=tiny_root), "--save-costs records the default settings' costs")
+    assert_user_error(run_bench("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1", data_root=tiny_root),
+                      "--set lambda0: no such setting of gail")
