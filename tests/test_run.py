@@ -229,3 +229,11 @@ def test_seeds_overrides_a_suites_seed_count(tmp_path):
     base = ["run", "--suite", "gail-gaussian-scale", "--preset", "smoke", "--out", str(tmp_path / "s"), "--dry-run"]
     assert "9 runs, 0 already finished, 9 would start" in run_bench(*base, check=True).stdout
     assert "3 runs, 0 already finished, 3 would start" in run_bench(*base, "--seeds", "1", check=True).stdout
+
+
+def test_the_cli_imports_pot_and_scikit_learn_only_when_it_needs_them():
+    """`bench run` checks its arguments with the registry and the sweep loaded; POT (GWIL's GW
+    solver) and scikit-learn, which it pulls in, cost ~1.7 s that every other command would pay."""
+    code = "import sys, algorithms, benchmark.sweep; print(sorted({'ot', 'sklearn'} & set(sys.modules)))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"
