@@ -136,10 +136,9 @@ def cmd_perf(args) -> int:
                         "(it takes no env steps)")
     if args.repeats < 1:
         raise UserError(f"--repeats must be at least 1, got {args.repeats}")
-    for flag in ("baseline", "save_costs", "overrides"):
-        if getattr(args, flag) and not args.whole_run:
-            name = "--set" if flag == "overrides" else f"--{flag.replace('_', '-')}"
-            raise UserError(f"{name} needs --whole-run (it times complete runs)")
+    for attr, flag in (("baseline", "--baseline"), ("save_costs", "--save-costs"), ("overrides", "--set")):
+        if getattr(args, attr) and not args.whole_run:
+            raise UserError(f"{flag} needs --whole-run (it times complete runs)")
     if args.overrides and args.save_costs:
         raise UserError("--save-costs records the default settings' costs; run it without --set")
     if args.whole_run:
@@ -157,21 +156,18 @@ def cmd_perf(args) -> int:
 def _whole_run_report(args, algos: list[str]) -> int:
     import json
 
-    from algorithms import ALGORITHMS
     from benchmark.machine import machine
-    from benchmark.overrides import check_overrides, parse_overrides
+    from benchmark.overrides import parse_overrides
     from benchmark.perf import measure_whole_runs
     from benchmark.presets import get_preset
+    from benchmark.sweep import check_algorithm_overrides
     from datasets.noise import canonical_noise
-    from datasets.settings import with_defaults
     from datasets.tasks import get_task
 
     preset = get_preset(args.preset)
     canonical_noise(args.noise)
     overrides = parse_overrides(args.overrides)
-    settable = {a: with_defaults(ALGORITHMS[a].settings, ALGORITHMS[a].config(get_task(args.env).name)) for a in algos}
-    for note in check_overrides(settable, overrides):
-        print(f"bench perf: {note}", file=sys.stderr)
+    check_algorithm_overrides(algos, get_task(args.env).name, overrides, "bench perf")
     rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline, overrides)
     if args.save_costs:
         import yaml

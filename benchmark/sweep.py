@@ -55,15 +55,22 @@ def make_grid(algos, envs, noises, seeds: int) -> Grid:
                 expand(noises, PAPER_NOISES, "noise", None), seeds)
 
 
+def check_algorithm_overrides(algos: list[str] | tuple[str, ...], env: str, overrides: Overrides | None,
+                              command: str) -> None:
+    """`--set`: refuse a key none of `algos` has (with the valid keys); say on stderr which of them
+    have no such setting and run unchanged (BC has no `ppo.*`)."""
+    if overrides:
+        settable = {a: with_defaults(ALGORITHMS[a].settings, ALGORITHMS[a].config(env)) for a in algos}
+        for note in check_overrides(settable, overrides):
+            print(f"{command}: {note}", file=sys.stderr)
+
+
 def grid_specs(grid: Grid, preset: str, steps: int | None, overrides: Overrides | None = None,
                label: str = "", dataset: str | None = None) -> list[RunSpec]:
     """Every run of the grid; `overrides` (`--set`, checked against the grid's algorithms first)
     and `label` (`--label`) make the sweep a named variant; `dataset` replaces the shipped
     demonstrations (one env only: a dataset is recorded in one env)."""
-    if overrides:
-        settable = {a: with_defaults(ALGORITHMS[a].settings, ALGORITHMS[a].config(grid.envs[0])) for a in grid.algos}
-        for note in check_overrides(settable, overrides):
-            print(f"bench run: {note}", file=sys.stderr)
+    check_algorithm_overrides(grid.algos, grid.envs[0], overrides, "bench run")
     if dataset is not None and len(grid.envs) != 1:
         raise UserError(f"--dataset holds demonstrations of one env; got --env {','.join(grid.envs)}")
     return [make_spec(a, e, n, s, preset, steps, dataset=dataset, overrides=overrides, label=label)
