@@ -16,16 +16,17 @@ from algorithms.context import RunContext
 from algorithms.core.adversarial import Standardizer
 from algorithms.mlp import mlp
 from algorithms.policy_io import from_mlp
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 
 
 @dataclass(frozen=True)
 class BCSettings:
     """`algorithms/configs/bc.yaml` (offline: no learner section)."""
 
-    hidden: tuple[int, ...]
-    learning_rate: float
-    batch_size: int
-    weight_decay: float
+    hidden: Widths
+    learning_rate: PositiveFloat
+    batch_size: PositiveInt
+    weight_decay: NonNegativeFloat
 
 
 def train(ctx: RunContext) -> None:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Annotated, Literal, get_args
 
 import numpy as np
 import torch
@@ -23,6 +23,7 @@ from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, 
 from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
                                     das_mix, domain_weight, noise_accuracy, reverse_gradient)
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
+from datasets.settings import Count, NonNegativeFloat, PositiveFloat, PositiveInt, Probability, Range, Widths
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets.anchor import random_anchor, shuffle_anchor
@@ -41,28 +42,28 @@ Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 class DomainAdversarialSettings:
     """`algorithms/configs/dida.yaml` and `tpil.yaml` (one reward model, two default sets)."""
 
-    embedding_dim: int  # z's size (10 Hopper, 7 Swimmer: the paper's table)
-    encoder_hidden: tuple[int, ...]
-    disc_hidden: tuple[int, ...]
-    learning_rate: float
-    batch_size: int  # N rows of each buffer per round
-    lambda0: float
-    policy_disc_gradient_penalty: float  # zero-centred, on expert-mix interpolates of D_p's input
-    noise_disc_updates: int
+    embedding_dim: PositiveInt  # z's size (10 Hopper, 7 Swimmer: the paper's table)
+    encoder_hidden: Widths
+    disc_hidden: Widths
+    learning_rate: PositiveFloat
+    batch_size: PositiveInt  # N rows of each buffer per round
+    lambda0: NonNegativeFloat
+    policy_disc_gradient_penalty: NonNegativeFloat  # zero-centred, on expert-mix interpolates of D_p's input
+    noise_disc_updates: Count
     input_scaling: InputScaling
-    policy_updates_per_round: int
-    policy_minibatch_size: int | None
-    noise_disc_every: int
+    policy_updates_per_round: PositiveInt
+    policy_minibatch_size: PositiveInt | None
+    noise_disc_every: PositiveInt
     p_acc_timing: PAccTiming
     adversarial_noise_disc: AdversarialNoiseDisc
     sar: bool
-    sar_p: float
+    sar_p: Annotated[float, Range(0, 1, low_open=True, high_open=True)]  # SAR divides by p and 1 - p
     das: bool
-    fixed_alpha: float
-    alpha_clip: tuple[float, float]
-    confusion_clip: tuple[float, float]
+    fixed_alpha: Probability
+    alpha_clip: tuple[Probability, Probability]
+    confusion_clip: tuple[Probability, Probability]
     anchor: Anchor
-    snapshot_rounds: tuple[int, ...]
+    snapshot_rounds: tuple[PositiveInt, ...]
     ppo: LearnerSettings
     # what D_n sees: each z (the paper's D_n(z)), or D_p's own input (z_t, z_{t+1}), so that the
     # domain confusion covers every feature D_p can use (docs/dida.md)
@@ -73,7 +74,7 @@ class DomainAdversarialSettings:
     encoder_input: EncoderInput = "shared"
     # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
     # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
-    noise_disc_minibatch_size: int | None = None
+    noise_disc_minibatch_size: PositiveInt | None = None
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files

@@ -14,6 +14,7 @@ from algorithms.context import RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
                                          interpolate_gradient_penalty, reward_from_logits, sample_rows)
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 from algorithms.core.reward_model import Batch
 
 
@@ -21,11 +22,11 @@ from algorithms.core.reward_model import Batch
 class GailSettings:
     """`algorithms/configs/gail.yaml`."""
 
-    hidden: tuple[int, ...]
-    learning_rate: float
-    updates_per_round: int
-    batch_size: int
-    gradient_penalty: float
+    hidden: Widths
+    learning_rate: PositiveFloat
+    updates_per_round: PositiveInt
+    batch_size: PositiveInt
+    gradient_penalty: NonNegativeFloat
     ppo: LearnerSettings
 
 

@@ -86,7 +86,7 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from scipy.spatial.distance import cdist
@@ -96,6 +96,7 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from algorithms.base import Algorithm
 from algorithms.context import RunContext
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
+from datasets.settings import Count, Discount, NonNegativeFloat, PositiveFloat, PositiveInt, Range, Widths
 from algorithms.core.reward_model import Batch
 
 
@@ -180,28 +181,28 @@ class RewardStandardiser:
 class SacSettings:
     """The `sac:` section of gwil.yaml (`gwil-sac`, algorithms/gwil_sac.py)."""
 
-    hidden: tuple[int, ...]
+    hidden: Widths
     activation: Literal["tanh", "relu"]
-    learning_rate: float
-    buffer_size: int
-    batch_size: int
-    tau: float
-    gamma: float
-    ent_coef: Literal["auto"] | float
-    learning_starts: int
+    learning_rate: PositiveFloat
+    buffer_size: PositiveInt
+    batch_size: PositiveInt
+    tau: Annotated[float, Range(0, 1, low_open=True)]  # the target network's soft-update share
+    gamma: Discount
+    ent_coef: Literal["auto"] | PositiveFloat
+    learning_starts: Count
 
 
 @dataclass(frozen=True)
 class GwilSettings:
     """`algorithms/configs/gwil.yaml`."""
 
-    expert_episode: int
-    max_points: int
-    expert_points: int
-    action_weight: float
+    expert_episode: Count
+    max_points: Annotated[int, Range(low=2)]  # GW needs two points for a distance
+    expert_points: Annotated[int, Range(low=2)]
+    action_weight: NonNegativeFloat
     reward_reference: Literal["imitator", "demonstrations"]
-    reference_episodes: int
-    reward_buffer: int
+    reference_episodes: PositiveInt
+    reward_buffer: PositiveInt
     sac: SacSettings
     ppo: LearnerSettings
     distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's

@@ -44,6 +44,7 @@ from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor,
                                          sample_rows)
 from algorithms.core.fast_sb3 import FastPPO
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets import rollout
@@ -53,22 +54,22 @@ from datasets import rollout
 class SailSettings:
     """`algorithms/configs/sail.yaml`."""
 
-    hidden: tuple[int, ...]
-    batch_size: int
-    model_learning_rate: float
-    vae_latent: int
-    vae_beta: float
-    vae_updates: int
-    inverse_pretrain_steps: int
-    inverse_pretrain_updates: int
-    inverse_updates_per_round: int
-    inverse_buffer: int
-    warm_start_updates: int
-    critic_learning_rate: float
-    critic_updates_per_round: int
-    gradient_penalty: float
-    regulariser_coef: float
-    regulariser_epochs: int
+    hidden: Widths
+    batch_size: PositiveInt
+    model_learning_rate: PositiveFloat
+    vae_latent: PositiveInt
+    vae_beta: NonNegativeFloat
+    vae_updates: PositiveInt
+    inverse_pretrain_steps: PositiveInt
+    inverse_pretrain_updates: PositiveInt
+    inverse_updates_per_round: PositiveInt
+    inverse_buffer: PositiveInt
+    warm_start_updates: PositiveInt
+    critic_learning_rate: PositiveFloat
+    critic_updates_per_round: PositiveInt
+    gradient_penalty: NonNegativeFloat
+    regulariser_coef: NonNegativeFloat
+    regulariser_epochs: PositiveInt
     ppo: LearnerSettings
 
 

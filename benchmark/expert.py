@@ -24,7 +24,7 @@ from datasets import rollout
 from datasets.demos import Demonstrations
 from datasets.errors import UserError, unknown
 from datasets.paths import data_root
-from datasets.settings import check_settings
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths, check_settings
 from datasets.store import COLLECT_SEED, DEMO_EPISODES, default_dataset_id
 from datasets.tasks import Task, get_task
 from datasets.versions import git_commit, package_versions
@@ -38,10 +38,10 @@ class ExpertSettings(PPOHyperparameters):
     """One env's section of `benchmark/configs/expert_ppo.yaml` (PPO keywords, plus the budget);
     its rewards are scaled by VecNormalize."""
 
-    steps: int
-    net_arch: tuple[int, ...]  # policy and value alike
-    vf_coef: float = 0.5  # SB3's defaults where a section says nothing
-    max_grad_norm: float = 0.5
+    steps: PositiveInt
+    net_arch: Widths  # policy and value alike
+    vf_coef: NonNegativeFloat = 0.5  # SB3's defaults where a section says nothing
+    max_grad_norm: PositiveFloat = 0.5
     log_std_init: float | None = None
 
 

@@ -2,7 +2,8 @@
 
 A key is a dotted path into an algorithm's resolved settings (`lambda0`, `ppo.n_epochs`); only
 settings that exist can be set, and a value must have the type the setting has (an integer
-setting takes an integer, a float setting any finite number, a list a list). The overridden
+setting takes an integer, a float setting any finite number, a list a list); its range is checked
+with the rest of the resolved settings when the spec is made (datasets/settings.py). The overridden
 settings are part of the spec, so they change the run id and are recorded in `config.json`.
 """
 from __future__ import annotations
@@ -114,8 +115,9 @@ def _typed(key: str, text: str, value: Any, current: Any, algo: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             fail("a finite number")
         return float(value)
-    if isinstance(current, str):
-        return text.strip()  # a word stays a word, even one that reads as a number
+    if isinstance(current, str):  # a choice ("auto"), where some settings also take a number (SAC's ent_coef)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        return value if number else text.strip()  # the settings' check then says which it may be
     if isinstance(current, list):
         if not isinstance(value, list):
             fail("a list like [64, 64]")

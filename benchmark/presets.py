@@ -8,18 +8,18 @@ import yaml
 
 from benchmark.paths import CONFIG_DIR
 from datasets.errors import UserError, unknown
-from datasets.settings import check_settings
+from datasets.settings import PositiveInt, check_settings
 
 
 @dataclass(frozen=True)
 class Preset:
     name: str
     description: str
-    env_steps: int
-    offline_updates: int
-    evaluations: int
-    eval_episodes: int
-    final_eval_episodes: int
+    env_steps: PositiveInt
+    offline_updates: PositiveInt
+    evaluations: PositiveInt
+    eval_episodes: PositiveInt
+    final_eval_episodes: PositiveInt
 
     def summary(self) -> str:
         """The budget and what a run costs, cheapest to dearest online method (benchmark/costs.py)."""

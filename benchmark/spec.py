@@ -13,7 +13,7 @@ from typing import Any
 
 from algorithms import get_algorithm
 from datasets.settings import check_settings, with_defaults
-from benchmark.overrides import Overrides, apply_overrides, flatten
+from benchmark.overrides import Overrides, apply_overrides, flatten, has_setting
 from benchmark.presets import get_preset
 from datasets.errors import UserError
 from datasets.noise import canonical_noise
@@ -89,10 +89,11 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
     except ValueError as e:  # a settings file that does not check (algorithms/base.py)
         raise UserError(f"{algorithm.name}: {e}") from None
     config = apply_overrides(base, overrides or {}, algorithm.name, with_defaults(algorithm.settings, base))
-    try:  # every key, type and choice of the resolved settings, before any run starts
+    try:  # every key, type, choice and range of the resolved settings, before any run starts
         check_settings(algorithm.settings, config, algorithm.config_file)
     except ValueError as e:
-        raise UserError(f"{algorithm.name} on {task.name}: {e}") from None
+        given = [f"--set {key}={text}" for key, (text, _) in (overrides or {}).items() if has_setting(config, key)]
+        raise UserError(f"{algorithm.name} on {task.name}{' with ' + ' '.join(given) if given else ''}: {e}") from None
     before = flatten(base)
     applied = {k: v for k, v in flatten(config).items() if k not in before or before[k] != v}
     total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)

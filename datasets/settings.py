@@ -4,19 +4,53 @@ Used by every layer (the algorithms' settings files, the task registry, the pres
 settings), so it sits at the bottom, beside the errors. The YAML files stay the source (their resolved dicts are what a run id hashes and `config.json`
 records, so committed run ids do not move); each file's dataclass says which keys it must have and
 of which type. `check_settings` turns a resolved dict into that dataclass or fails with one line
-naming the file, the key and the valid choices: an unknown, missing or ill-typed key, or a value
-outside a `Literal`'s choices, fails before any run starts instead of as N failed runs.
+naming the file, the key and the valid choices: an unknown, missing or ill-typed key, a value
+outside a `Literal`'s choices, or a number outside its `Range` (`PositiveInt`, `Probability`, ...:
+a batch of 0 rows, a discount of 1.5), fails before any run starts instead of as N failed runs.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+from dataclasses import dataclass
 import types
 import typing
-from typing import Any, Literal, TypeVar, get_args, get_origin
+from typing import Annotated, Any, Literal, TypeVar, get_args, get_origin
 
 T = TypeVar("T")
 UNIONS = (typing.Union, types.UnionType)  # Optional[X] and X | Y
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a numeric setting may take, attached as `Annotated[int, Range(low=1)]`."""
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False  # low itself excluded
+    high_open: bool = False
+
+    def __contains__(self, value: float) -> bool:
+        above = self.low is None or (value > self.low if self.low_open else value >= self.low)
+        below = self.high is None or (value < self.high if self.high_open else value <= self.high)
+        return above and below
+
+    def __str__(self) -> str:
+        if self.low is not None and self.high is not None:
+            return f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}{')' if self.high_open else ']'}"
+        if self.low is not None:
+            return f"{'>' if self.low_open else '>='} {self.low:g}"
+        return f"{'<' if self.high_open else '<='} {self.high:g}"
+
+
+# The ranges the settings files use (a count of layers' units, of steps, of rows; a rate; a share)
+PositiveInt = Annotated[int, Range(low=1)]
+Count = Annotated[int, Range(low=0)]
+PositiveFloat = Annotated[float, Range(low=0, low_open=True)]
+NonNegativeFloat = Annotated[float, Range(low=0)]
+Probability = Annotated[float, Range(0, 1)]
+Discount = Annotated[float, Range(0, 1, low_open=True)]  # gamma: 1 keeps every future reward, 0 none
+Widths = tuple[PositiveInt, ...]  # hidden layer sizes
 
 
 def check_settings(schema: type[T], values: dict[str, Any], where: str) -> T:
@@ -27,7 +61,7 @@ def check_settings(schema: type[T], values: dict[str, Any], where: str) -> T:
     unknown = sorted(set(values) - set(fields))
     if unknown:
         raise ValueError(f"{where}: unknown setting {', '.join(unknown)}; valid: {', '.join(sorted(fields))}")
-    hints = typing.get_type_hints(schema)
+    hints = typing.get_type_hints(schema, include_extras=True)  # with each field's Range
     checked = {}
     for name, field in fields.items():
         if name not in values:
@@ -56,6 +90,12 @@ def _checked(hint: Any, value: Any, where: str) -> Any:
     origin, args = get_origin(hint), get_args(hint)
     if dataclasses.is_dataclass(hint):
         return check_settings(hint, value, where)
+    if origin is Annotated:
+        base, *ranges = args
+        value = _checked(base, value, where)
+        if any(isinstance(r, Range) and value not in r for r in ranges):
+            raise ValueError(f"{where} is {value!r}; expected {_describe(hint)}")
+        return value
     if origin is Literal:
         if value not in args:
             raise ValueError(f"{where} is {value!r}; valid: {', '.join(map(str, args))}")
@@ -103,6 +143,8 @@ def _checked(hint: Any, value: Any, where: str) -> Any:
 
 def _describe(hint: Any) -> str:
     origin, args = get_origin(hint), get_args(hint)
+    if origin is Annotated:
+        return " ".join([_describe(args[0]), *(str(r) for r in args[1:] if isinstance(r, Range))])
     if origin is Literal:
         return " or ".join(map(repr, args))
     if origin in UNIONS:

@@ -10,7 +10,7 @@ import yaml
 from datasets import fast_envs
 from datasets.errors import UserError, unknown
 from datasets.paths import DATASETS_CONFIG_DIR
-from datasets.settings import check_settings
+from datasets.settings import PositiveInt, check_settings
 
 
 @dataclass(frozen=True)
@@ -18,7 +18,7 @@ class Task:
     name: str
     gym_id: str
     description: str
-    max_episode_steps: int
+    max_episode_steps: PositiveInt
     paper_expert_return: float | None
     expert_return: float | None
     random_return: float | None

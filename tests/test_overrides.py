@@ -84,6 +84,8 @@ def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
     for bad, fragment in [(["--set", "ppo.n_epoch=5"], "no such setting of gail; valid keys:"),
                           (["--set", "ppo.n_epochs=five"], "takes an integer"),
                           (["--set", "ppo.n_epochs"], "expected KEY=VALUE"),
+                          (["--set", "ppo.n_envs=0"],  # a type that fits, a value that cannot run
+                           "gail on hopper with --set ppo.n_envs=0: gail.yaml: ppo: n_envs is 0; expected an integer >= 1"),
                           (["--label", "a b"], "--label 'a b'")]:
         assert_user_error(run_bench(*args, *bad, data_root=tiny_root), fragment)
     assert not out.exists()  # refused before anything was created
@@ -103,8 +105,8 @@ def test_learner_settings_are_checked_when_the_spec_is_made():
 
     with pytest.raises(ValueError, match="unknown setting n_epoch; valid: activation"):
         check_settings(LearnerSettings, {"n_epoch": 5}, "ppo.yaml")
-    with pytest.raises(UserError, match="gail on hopper: gail.yaml: ppo: learning_rate_schedule is 'cosine'; "
-                                        "valid: constant, linear"):
+    with pytest.raises(UserError, match="gail on hopper with --set ppo.learning_rate_schedule=cosine: gail.yaml: ppo: "
+                                        "learning_rate_schedule is 'cosine'; valid: constant, linear"):
         make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
 
 

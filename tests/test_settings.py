@@ -13,7 +13,8 @@ from algorithms import ALGORITHMS
 from algorithms.core.loop import LearnerSettings
 from algorithms.domain_adversarial import Anchor, DomainAdversarialSettings
 from algorithms.mlp import ACTIVATIONS
-from datasets.settings import check_settings
+from benchmark.overrides import parse_overrides
+from datasets.settings import Range, check_settings
 from benchmark.spec import make_spec
 from datasets.anchor import ANCHORS
 from datasets.errors import UserError
@@ -69,6 +70,51 @@ def test_an_ill_typed_setting_fails_when_the_spec_is_made(config_copy):
     path.write_text(path.read_text().replace("  vae_updates: 1000", "  vae_updates: many"))
     with pytest.raises(UserError, match="sail on hopper: sail.yaml: vae_updates is 'many'; expected an integer"):
         make_spec("sail", "hopper", "none", 0, "smoke")
+
+
+def test_a_range_says_what_it_holds():
+    assert (str(Range(low=1)), str(Range(low=0, low_open=True)), str(Range(0, 1)), str(Range(0, 1, low_open=True)),
+            str(Range(0, 1, low_open=True, high_open=True)), str(Range(high=2.5))) == (
+        ">= 1", "> 0", "in [0, 1]", "in (0, 1]", "in (0, 1)", "<= 2.5")
+    assert 1 in Range(low=1) and 0 not in Range(low=1) and 0 not in Range(low=0, low_open=True)
+    assert 1 in Range(0, 1, low_open=True) and 1 not in Range(0, 1, high_open=True) and 0 in Range(0, 1)
+
+
+@pytest.mark.parametrize("algo, item, message", [
+    ("gail", "ppo.n_envs=0", "ppo: n_envs is 0; expected an integer >= 1"),
+    ("gail", "ppo.batch_size=1", "ppo: batch_size is 1; expected an integer >= 2"),
+    ("gail", "ppo.gamma=1.5", "ppo: gamma is 1.5; expected a number in (0, 1]"),
+    ("gail", "ppo.gamma=0", "ppo: gamma is 0.0; expected a number in (0, 1]"),
+    ("gail", "ppo.policy_hidden=[64, 0]", "ppo: policy_hidden[1] is 0; expected an integer >= 1"),
+    ("gail", "learning_rate=0", "learning_rate is 0.0; expected a number > 0"),
+    ("bc", "batch_size=-5", "batch_size is -5; expected an integer >= 1"),
+    ("dida", "sar_p=1", "sar_p is 1.0; expected a number in (0, 1)"),
+    ("dida", "policy_minibatch_size=0", "policy_minibatch_size is 0; expected an integer >= 1 or null"),
+    ("dida", "alpha_clip=[0, 2]", "alpha_clip[1] is 2.0; expected a number in [0, 1]"),
+    ("gwil", "max_points=1", "max_points is 1; expected an integer >= 2"),
+    ("gwil-sac", "sac.ent_coef=-1", "sac: ent_coef is -1; expected 'auto' or a number > 0"),
+])
+def test_a_value_outside_its_range_fails_when_the_spec_is_made(algo, item, message):
+    """A value of the right type that no run can use (a batch of no rows, a discount above 1) is
+    refused with the --set that gave it, as one line, before any run starts."""
+    with pytest.raises(UserError) as error:
+        make_spec(algo, "hopper", "none", 0, "smoke", overrides=parse_overrides([item]))
+    assert str(error.value) == f"{algo} on hopper with --set {item}: {ALGORITHMS[algo].config_file}: {message}"
+
+
+def test_values_at_the_ends_of_their_ranges_are_taken():
+    assert make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.gamma=1"])).config["ppo"]["gamma"] == 1.0
+    spec = make_spec("dida", "hopper", "none", 0, "smoke", overrides=parse_overrides(["noise_disc_updates=0", "lambda0=0"]))
+    assert (spec.config["noise_disc_updates"], spec.config["lambda0"]) == (0, 0.0)
+    spec = make_spec("gwil-sac", "hopper", "none", 0, "smoke", overrides=parse_overrides(["sac.ent_coef=0.1"]))
+    assert spec.config["sac"]["ent_coef"] == 0.1  # a number where the file has the word "auto"
+
+
+def test_a_settings_file_value_outside_its_range_fails_too(config_copy):
+    path = config_copy / "ppo.yaml"
+    path.write_text(path.read_text().replace("  n_steps: 128\n", "  n_steps: 0\n"))
+    with pytest.raises(UserError, match=r"^dida on hopper: dida.yaml: ppo: n_steps is 0; expected an integer >= 1$"):
+        make_spec("dida", "hopper", "shuffle", 0, "smoke")
 
 
 def test_bench_run_refuses_a_value_outside_the_choices_before_running(tmp_path):

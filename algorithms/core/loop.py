@@ -9,7 +9,7 @@ advantages recomputed; then PPO's own update on the relabelled buffer.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Literal, get_args
+from typing import Annotated, Any, Callable, Literal, get_args
 
 import numpy as np
 import torch
@@ -27,6 +27,7 @@ from algorithms.core.reward_model import RewardModel
 from algorithms.mlp import ACTIVATIONS
 from algorithms.policy_io import from_ppo
 from datasets.errors import NonFiniteError
+from datasets.settings import Discount, NonNegativeFloat, PositiveFloat, PositiveInt, Probability, Range, Widths
 
 PPO_KEYS = ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef",
             "vf_coef", "max_grad_norm")
@@ -42,14 +43,14 @@ Activation = Literal["tanh", "relu"]  # algorithms/mlp.py's ACTIVATIONS
 class PPOHyperparameters:
     """What the methods' learner settings and an expert's (benchmark/expert.py) both must give."""
 
-    n_envs: int
-    n_steps: int
-    batch_size: int
-    n_epochs: int
-    learning_rate: float
-    gamma: float
-    gae_lambda: float
-    clip_range: float
+    n_envs: PositiveInt
+    n_steps: PositiveInt
+    batch_size: Annotated[int, Range(low=2)]  # SB3 refuses minibatches of one row
+    n_epochs: PositiveInt
+    learning_rate: PositiveFloat
+    gamma: Discount
+    gae_lambda: Probability
+    clip_range: PositiveFloat
     ent_coef: float
     activation: Activation
     normalize_reward: bool  # scale rewards by the running std of the discounted return
@@ -59,13 +60,13 @@ class PPOHyperparameters:
 class LearnerSettings(PPOHyperparameters):
     """`algorithms/configs/ppo.yaml`, with a method's own `ppo:` section merged on top."""
 
-    vf_coef: float
-    max_grad_norm: float
-    policy_hidden: tuple[int, ...]
-    value_hidden: tuple[int, ...]
+    vf_coef: NonNegativeFloat
+    max_grad_norm: PositiveFloat
+    policy_hidden: Widths
+    value_hidden: Widths
     learning_rate_schedule: LearningRateSchedule = "constant"
     adam_fused: bool = False
-    adam_eps: float = ADAM_EPS
+    adam_eps: PositiveFloat = ADAM_EPS
     log_std_init: float | None = None  # set: no orthogonal init (RL-Zoo's HalfCheetah expert)
 
 
