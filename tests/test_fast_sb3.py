@@ -69,6 +69,28 @@ def test_the_deterministic_action_is_sb3s_predict_bit_for_bit():
     assert calls == [1]
 
 
+def test_the_rollout_forward_is_sb3s_bit_for_bit():
+    """`FastActorCriticPolicy.forward` (once per env step in collect_rollouts): the same actions,
+    values and log-probabilities as SB3's forward from the same draw, and it leaves torch's
+    generator where SB3's leaves it."""
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    model = _trained(cfg, 128, stock=False)
+    policy = model.policy
+    assert type(policy).__name__ == "FastActorCriticPolicy"
+    rng = np.random.default_rng(1)
+    for obs in (rng.normal(size=(16, 11)), rng.normal(scale=3, size=(1, 11)).astype(np.float32)):
+        obs = torch.as_tensor(obs)
+        for deterministic in (False, True):
+            with torch.no_grad():
+                torch.manual_seed(3)
+                fast = (*policy(obs, deterministic), torch.rand(1))
+                torch.manual_seed(3)
+                with stock_code():
+                    stock = (*policy(obs, deterministic), torch.rand(1))
+            assert all(torch.equal(a, b) for a, b in zip(fast, stock)), deterministic
+            assert fast[0].shape == (len(obs), 3) and fast[1].shape == (len(obs), 1) and fast[2].shape == (len(obs),)
+
+
 def test_settings_outside_the_fast_path_use_sb3s_update(monkeypatch):
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     _, norm = make_vec_env(_short_hopper(), 2, seed=0)

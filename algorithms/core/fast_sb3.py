@@ -14,10 +14,17 @@ runs); it only moves the overhead out of the inner loop. Only what this project'
 supported (a Box action space, a diagonal Gaussian without gSDE, no value clipping, no
 target_kl); anything else falls back to SB3's own `train`.
 
+`FastActorCriticPolicy` is SB3's MlpPolicy whose `forward`, called once per env step while PPO
+collects a rollout (6,250 calls per 100k env steps at 16 envs), skips four module calls, the
+`Normal` distribution object and its argument handling: the same actions, values and
+log-probabilities from the same draw of torch's generator. A whole GAIL run at 100k env steps:
+75.2-76.1 s against 82.1-84.2 s with SB3's forward, interleaved in one process (AMD EPYC VM,
+session 15; docs/tuning.md).
+
 `ListDummyVecEnv` is SB3's DummyVecEnv without the `deepcopy` of every step's info dicts (~5% of
 a run): each env step returns fresh dicts, so a shallow copy of the list hands out the same values.
 
-`stock_code()` switches both back to SB3's own code, and the envs to gymnasium's own classes
+`stock_code()` switches all three back to SB3's own code, and the envs to gymnasium's own classes
 (`datasets/fast_envs.py`): what `bench perf --whole-run --baseline` times as the implementation
 before issue 14, and what the bit-for-bit tests compare against.
 """
@@ -33,6 +40,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -98,17 +106,49 @@ def direct_fused_adam_step(optimizer: torch.optim.Optimizer) -> Callable[[], Non
     return step
 
 
+def lean_policy_applies(policy: ActorCriticPolicy) -> bool:
+    """What the fast paths support: a flat Box observation, a diagonal Gaussian without gSDE, one
+    flattening feature extractor shared by the actor and the critic."""
+    return (isinstance(policy.action_space, spaces.Box) and isinstance(policy.observation_space, spaces.Box)
+            and len(policy.observation_space.shape) == 1 and not policy.use_sde
+            and isinstance(policy.action_dist, DiagGaussianDistribution)
+            and policy.share_features_extractor and type(policy.features_extractor) is FlattenExtractor)
+
+
+class FastActorCriticPolicy(ActorCriticPolicy):
+    """SB3's MlpPolicy whose `forward`, which `collect_rollouts` calls once per env step, does the
+    same operations on the same values without the module calls and the `Normal` object: the same
+    actions, values and log-probabilities from the same draw of torch's generator
+    (tests/test_fast_sb3.py compares them bit for bit). Anything else is SB3's own."""
+
+    def forward(self, obs: torch.Tensor, deterministic: bool = False):
+        if not (FastPPO.enabled and lean_policy_applies(self)):
+            return super().forward(obs, deterministic)
+        features = obs.float().flatten(1)  # preprocess_obs (a flat Box: a float cast), FlattenExtractor
+        latent_pi = mlp_forward(self.mlp_extractor.policy_net, features)
+        latent_vf = mlp_forward(self.mlp_extractor.value_net, features)
+        values = F.linear(latent_vf, self.value_net.weight, self.value_net.bias)
+        mean_actions = F.linear(latent_pi, self.action_net.weight, self.action_net.bias)
+        action_std = torch.ones_like(mean_actions) * self.log_std.exp()  # DiagGaussian.proba_distribution
+        if deterministic:
+            actions = mean_actions
+        else:  # Normal.rsample: loc + eps * scale, eps drawn as torch's _standard_normal draws it
+            actions = mean_actions + torch.empty(mean_actions.shape, dtype=mean_actions.dtype).normal_() * action_std
+        log_prob = (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log()
+                    - LOG_SQRT_2PI).sum(dim=1)  # Normal.log_prob, summed over action dims
+        return actions.reshape((-1, *self.action_space.shape)), values, log_prob
+
+
 class FastPPO(PPO):
-    """PPO whose `train` is SB3's, minus the per-minibatch Python overhead (module docstring)."""
+    """PPO whose `train` is SB3's, minus the per-minibatch Python overhead (module docstring), and
+    whose "MlpPolicy" is `FastActorCriticPolicy`."""
 
     enabled: ClassVar[bool] = True
+    policy_aliases: ClassVar[dict] = {**PPO.policy_aliases, "MlpPolicy": FastActorCriticPolicy}
 
     def _fast_path_applies(self) -> bool:
-        policy = self.policy
-        return (self.enabled and isinstance(self.action_space, spaces.Box) and not self.use_sde
-                and self.clip_range_vf is None and self.target_kl is None
-                and isinstance(policy.action_dist, DiagGaussianDistribution)
-                and policy.share_features_extractor and type(policy.features_extractor) is FlattenExtractor)
+        return (self.enabled and self.clip_range_vf is None and self.target_kl is None
+                and lean_policy_applies(self.policy))
 
     def _flattened_buffer(self) -> dict[str, torch.Tensor]:
         """The rollout as (n_steps * n_envs, ...) tensors, flattened exactly as `RolloutBuffer.get`
@@ -231,7 +271,7 @@ class ListDummyVecEnv(DummyVecEnv):
 
 @contextlib.contextmanager
 def stock_code() -> Iterator[None]:
-    """Run SB3's own PPO.train and DummyVecEnv.step_wait, and build gymnasium's own env classes
+    """Run SB3's own PPO.train, policy forward and DummyVecEnv.step_wait, and build gymnasium's own env classes
     (`datasets/fast_envs.py`), inside this block: the same numbers, slower."""
     saved = FastPPO.enabled, ListDummyVecEnv.enabled, fast_envs.FAST_ENVS_ENABLED
     FastPPO.enabled = ListDummyVecEnv.enabled = fast_envs.FAST_ENVS_ENABLED = False
