@@ -23,10 +23,10 @@ from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, 
 from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, adaptive_rate, confusion_distribution,
                                     das_mix, domain_weight, noise_accuracy, reverse_gradient)
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
-from datasets.settings import Count, NonNegativeFloat, PositiveFloat, PositiveInt, Probability, Range, Widths
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets.anchor import random_anchor, shuffle_anchor
+from datasets.settings import Count, NonNegativeFloat, PositiveFloat, PositiveInt, Probability, Range, Widths
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
 

@@ -14,8 +14,8 @@ from algorithms.context import RunContext
 from algorithms.core.adversarial import (Discriminator, Standardizer, accuracy, as_tensor, discriminator_loss,
                                          interpolate_gradient_penalty, reward_from_logits, sample_rows)
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
-from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 from algorithms.core.reward_model import Batch
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 
 
 @dataclass(frozen=True)

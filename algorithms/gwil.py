@@ -96,8 +96,8 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from algorithms.base import Algorithm
 from algorithms.context import RunContext
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
-from datasets.settings import Count, Discount, NonNegativeFloat, PositiveFloat, PositiveInt, Range, Widths
 from algorithms.core.reward_model import Batch
+from datasets.settings import Count, Discount, NonNegativeFloat, PositiveFloat, PositiveInt, Range, Widths
 
 
 def normalised_distances(points: np.ndarray, scale: float | None = None) -> np.ndarray:

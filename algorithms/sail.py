@@ -44,10 +44,10 @@ from algorithms.core.adversarial import (Discriminator, Standardizer, as_tensor,
                                          sample_rows)
 from algorithms.core.fast_sb3 import FastPPO
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
-from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
 from datasets import rollout
+from datasets.settings import NonNegativeFloat, PositiveFloat, PositiveInt, Widths
 
 
 @dataclass(frozen=True)
