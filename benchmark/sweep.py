@@ -107,7 +107,7 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
     core_h = sum(cost.values()) / 3600
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
-                 f"{core_h:.1f} core-hours ({core_h / max(1, workers):.1f} h on {workers} workers), priced per "
+                 f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {workers} workers), priced per "
                  f"method from whole runs measured on {measured_on()}; store {out_dir}")
     return "\n".join(lines)
 
