@@ -7,7 +7,8 @@ from functools import lru_cache
 import yaml
 
 from benchmark.paths import CONFIG_DIR
-from datasets.errors import unknown
+from datasets.errors import UserError, unknown
+from datasets.settings import PositiveInt, check_settings
 
 
 @dataclass(frozen=True)
@@ -17,7 +18,7 @@ class Suite:
     algos: str | tuple[str, ...]  # "all" or names
     envs: tuple[str, ...]
     noises: tuple[str, ...]
-    seeds: int
+    seeds: PositiveInt
     dataset: str | None = None  # demonstrations instead of the shipped ones (a one-env suite)
 
     def summary(self) -> str:
@@ -28,12 +29,16 @@ class Suite:
 
 @lru_cache(maxsize=None)
 def suites() -> dict[str, Suite]:
+    """Every suite file, checked as the other settings files are (an unknown or missing key, a
+    wrong type, seeds below 1: one line naming the file, not a traceback)."""
     out = {}
     for path in sorted((CONFIG_DIR / "suites").glob("*.yaml")):
         raw = yaml.safe_load(path.read_text())
-        algos = raw["algos"] if isinstance(raw["algos"], str) else tuple(raw["algos"])
-        out[path.stem] = Suite(path.stem, raw["description"], algos, tuple(raw["envs"]),
-                               tuple(raw["noises"]), int(raw["seeds"]), raw.get("dataset"))
+        try:
+            out[path.stem] = check_settings(Suite, {"name": path.stem, **raw} if isinstance(raw, dict) else raw,
+                                            f"suites/{path.name}")
+        except ValueError as e:
+            raise UserError(str(e)) from None
     return out
 
 

@@ -16,6 +16,7 @@ from algorithms.bc import BCSettings
 from benchmark.spec import make_spec
 from benchmark.store import RUNS_CSV_COLUMNS
 from benchmark.sweep import run_sweep
+from datasets.errors import UserError
 from datasets.tasks import get_task
 from tests.conftest import assert_user_error, run_bench
 
@@ -206,6 +207,29 @@ def test_every_suite_names_registered_things():
     for suite in suites().values():
         grid = make_grid(suite.algos, suite.envs, suite.noises, suite.seeds)
         assert set(grid.algos) <= set(ALGORITHMS)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("description: x\nalgos: [gail]\nenvs: [hopper]\nnoises: [none]\nseeds: 0\n",
+     "suites/broken.yaml: seeds is 0; expected an integer >= 1"),
+    ("description: x\nalgos: [gail]\nenv: [hopper]\nnoises: [none]\nseeds: 3\n",
+     "suites/broken.yaml: unknown setting env; valid: algos, dataset, description, envs, name, noises, seeds"),
+    ("- gail\n", "suites/broken.yaml: expected a section of settings, got ['gail']"),
+])
+def test_a_broken_suite_file_is_one_line_naming_it(tmp_path, monkeypatch, text, message):
+    import benchmark.suites as suite_registry
+
+    (tmp_path / "suites").mkdir()
+    (tmp_path / "suites" / "broken.yaml").write_text(text)
+    monkeypatch.setattr(suite_registry, "CONFIG_DIR", tmp_path)
+    suite_registry.suites.cache_clear()
+    try:
+        with pytest.raises(UserError) as error:
+            suite_registry.suites()
+        assert str(error.value) == message
+    finally:
+        monkeypatch.undo()
+        suite_registry.suites.cache_clear()
 
 
 def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_path):
