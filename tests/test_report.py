@@ -131,6 +131,28 @@ def test_missing_data_is_skipped_with_a_note(tmp_path):
     assert not (only_bc / "report" / "figures" / "p_acc.png").exists()
 
 
+def test_a_truncated_or_edited_metrics_file_does_not_stop_the_report(tmp_path):
+    """A results folder is user input: a run whose metrics.csv was cut off (header only) or edited
+    into text drops out of the learning curves with a note naming the file; the others are drawn."""
+    from benchmark.report import figures
+    from benchmark.report.load import load_results, read_metrics
+
+    folder = tmp_path / "results"
+    shutil.copytree(FIXTURE, folder)
+    online = [p for p in sorted((folder / "runs").glob("*/metrics.csv")) if pd.read_csv(p).env_steps.max() > 0]
+    cut, edited = online[:2]
+    cut.write_text(cut.read_text().splitlines()[0] + "\n")
+    header, row = edited.read_text().splitlines()[:2]
+    edited.write_text("\n".join([header, row, "abc" + row[row.index(","):]]) + "\n")  # a row edited into text
+    assert read_metrics(cut) is None and len(read_metrics(edited)) == 1  # the text row dropped, the other kept
+    results = load_results([folder])
+    paths, note = figures.learning_curves(results, tmp_path / "figures")
+    assert {p.name for p in paths} == {"learning_curves.png", "learning_curves.pdf"}
+    assert note == f"1 run(s) in the learning curves, their metrics.csv missing or unreadable (first: {cut})"
+    curves = results.curves()
+    assert curves.groupby(["algo", "env", "noise", "seed"]).ngroups == len(results.runs) - 1  # all but the cut one
+
+
 def test_report_bad_input(tmp_path):
     assert_user_error(run_bench("report", "--in", str(tmp_path / "nope")), "not a results folder")
     assert_user_error(run_bench("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")

@@ -107,7 +107,10 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
     fig.tight_layout()
     fig.legend(handles.values(), handles.keys(), loc="upper center", ncol=4, frameon=False,
                bbox_to_anchor=(0.5, 0.0))
-    return save(fig, out, "learning_curves"), None
+    unusable = results.runs_without_curve()
+    note = (f"{len(unusable)} run(s) in the learning curves, their metrics.csv missing or unreadable "
+            f"(first: {unusable[0]})" if unusable else None)  # printed as "skipped ..."
+    return save(fig, out, "learning_curves"), note
 
 
 def p_acc_curve(results: Results, out: Path) -> tuple[list[Path], str | None]:

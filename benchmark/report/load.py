@@ -20,15 +20,21 @@ class Results:
     refused: pd.DataFrame  # ok runs of cells whose runs differ in settings: listed, never pooled
 
     def curves(self) -> pd.DataFrame:
-        """Every run's metrics.csv stacked, with algo, env, noise, seed attached."""
+        """Every run's metrics.csv stacked, with algo, env, noise, seed attached (`read_metrics`:
+        only rows whose env steps and return are numbers)."""
         frames = []
         for run in self.runs.itertuples():
-            path = run_dir(run.folder, run.run_id) / METRICS
-            if path.exists():
-                frame = pd.read_csv(path)
+            frame = read_metrics(run_dir(run.folder, run.run_id) / METRICS)
+            if frame is not None:
                 frame[["algo", "env", "noise", "seed"]] = run.algo, run.env, run.noise, run.seed
                 frames.append(frame)
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+    def runs_without_curve(self) -> list[Path]:
+        """The metrics.csv of each online run that `curves` could not use (missing, truncated, edited)."""
+        paths = [run_dir(run.folder, run.run_id) / METRICS for run in self.runs.itertuples()
+                 if getattr(run, "env_steps", 1) != 0]
+        return [path for path in paths if read_metrics(path) is None]
 
     def snapshot_files(self) -> dict[tuple, list[Path]]:
         """(algo, env, noise, seed) -> embedding snapshots, for the runs that wrote them (DIDA, TPIL)."""
@@ -38,6 +44,21 @@ class Results:
             if files:
                 out[(run.algo, run.env, run.noise, run.seed)] = files
         return out
+
+
+def read_metrics(path: Path) -> pd.DataFrame | None:
+    """A run's learning curve, every column as numbers, keeping the rows whose env steps and return
+    are finite; None where the file is missing or unreadable or no such row is left (a results
+    folder is user input: a truncated or hand-edited file must not stop the report)."""
+    try:
+        frame = pd.read_csv(path)
+    except (FileNotFoundError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError):
+        return None
+    if frame.empty or "env_steps" not in frame or "return_mean" not in frame:
+        return None
+    frame = frame.apply(pd.to_numeric, errors="coerce")
+    frame = frame[np.isfinite(frame.env_steps) & np.isfinite(frame.return_mean)].reset_index(drop=True)
+    return frame if len(frame) else None
 
 
 REQUIRED_COLUMNS = ("run_id", "algo", "env", "noise", "seed", "status", "return_mean", "return_std",
