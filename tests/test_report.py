@@ -153,6 +153,27 @@ def test_a_truncated_or_edited_metrics_file_does_not_stop_the_report(tmp_path):
     assert curves.groupby(["algo", "env", "noise", "seed"]).ngroups == len(results.runs) - 1  # all but the cut one
 
 
+def test_an_unreadable_embedding_snapshot_is_left_out_with_a_note(tmp_path):
+    """Snapshots are read without pickle; a corrupt one (or one holding objects) is named and skipped."""
+    import numpy as np
+
+    from benchmark.report import figures
+    from benchmark.report.load import load_results
+
+    folder = tmp_path / "results"
+    shutil.copytree(FIXTURE, folder)
+    results = load_results([folder])
+    first = sorted(results.snapshot_files().items())[0][1][0]
+    first.write_bytes(b"not a zip")
+    pickled = sorted(results.snapshot_files().items())[1][1][0]
+    np.savez(pickled, **{k: np.array([object()]) for k in figures.SNAPSHOT_ARRAYS})
+    assert figures.read_snapshot(first) is None and figures.read_snapshot(pickled) is None
+    paths, note = figures.dida_embeddings(results, tmp_path / "figures")
+    assert {p.name for p in paths} == {"embeddings_tsne.png", "embeddings_tsne.pdf", "das_confusion.png",
+                                       "das_confusion.pdf"}  # from the next run with readable snapshots
+    assert note == f"2 unreadable embedding snapshot(s) in the t-SNE and DAS figures (first: {min(first, pickled)})"
+
+
 def test_report_bad_input(tmp_path):
     assert_user_error(run_bench("report", "--in", str(tmp_path / "nope")), "not a results folder")
     assert_user_error(run_bench("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")

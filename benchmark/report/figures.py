@@ -2,6 +2,7 @@
 results lack is skipped with a note, never drawn from anything else."""
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import matplotlib
@@ -142,17 +143,37 @@ def _tsne(x: np.ndarray, seed: int = 0) -> np.ndarray:
                 random_state=seed).fit_transform(x)
 
 
+SNAPSHOT_ARRAYS = ("z_imitator", "z_anchor", "z_expert", "p_das_sorted")
+
+
+def read_snapshot(path: Path) -> dict[str, np.ndarray] | None:
+    """One embedding snapshot's arrays (numbers only, never pickle), or None where the file is
+    unreadable or lacks one of them: a results folder is user input."""
+    try:
+        with np.load(path) as d:
+            arrays = {k: np.array(d[k]) for k in SNAPSHOT_ARRAYS}  # as stored (float32): the same t-SNE
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None
+    return arrays if all(a.dtype.kind == "f" for a in arrays.values()) else None
+
+
 def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None]:
-    snaps = results.snapshot_files()
+    snaps = {key: [(f, read_snapshot(f)) for f in files] for key, files in results.snapshot_files().items()}
     if not snaps:
         return [], "embedding t-SNE and DAS figures: no run wrote embedding snapshots"
+    unreadable = sorted(f for pairs in snaps.values() for f, d in pairs if d is None)
+    note = (f"{len(unreadable)} unreadable embedding snapshot(s) in the t-SNE and DAS figures (first: "
+            f"{unreadable[0]})" if unreadable else None)  # printed as "skipped ..."
+    usable = {key: [(f, d) for f, d in pairs if d is not None] for key, pairs in snaps.items()}
+    usable = {key: pairs for key, pairs in usable.items() if pairs}
+    if not usable:
+        return [], note
     paths = []
-    key = sorted(snaps)[0]  # one run: the first algorithm, env, noise, seed
-    files = snaps[key]
+    key = sorted(usable)[0]  # one run: the first algorithm, env, noise, seed
+    files = usable[key]
     fig, axes = plt.subplots(1, len(files), figsize=(1.5 * len(files) + 0.5, 1.9), squeeze=False)
-    for ax, f in zip(axes[0], files):
-        with np.load(f) as d:
-            groups = [("imitator", d["z_imitator"]), ("anchor (noisy)", d["z_anchor"]), ("noisy expert", d["z_expert"])]
+    for ax, (f, d) in zip(axes[0], files):
+        groups = [("imitator", d["z_imitator"]), ("anchor (noisy)", d["z_anchor"]), ("noisy expert", d["z_expert"])]
         xy = _tsne(np.concatenate([g for _, g in groups]))
         start = 0
         for i, (label, g) in enumerate(groups):
@@ -168,9 +189,8 @@ def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None
     paths += save(fig, out, "embeddings_tsne")
 
     fig, ax = plt.subplots(figsize=(COLUMN_WIDTH, 2.2))
-    for i, f in enumerate(files):
-        with np.load(f) as d:
-            p = d["p_das_sorted"]
+    for i, (f, d) in enumerate(files):
+        p = d["p_das_sorted"]
         ax.plot(np.arange(len(p)) / len(p), p * len(p), lw=1, color=f"C{i}", label=f"round {int(f.stem.split('_')[1])}")
     ax.axhline(1.0, color="grey", ls=":", lw=0.8)
     ax.set_xlabel("imitator sample rank (fraction, most confused first)")
@@ -178,7 +198,7 @@ def dida_embeddings(results: Results, out: Path) -> tuple[list[Path], str | None
     ax.set_title(f"DAS confusion probabilities ({key[0]}, {key[1]}, {key[2]})")
     ax.legend(frameon=False)
     paths += save(fig, out, "das_confusion")
-    return paths, None
+    return paths, note
 
 
 def ablation_bars(results: Results, out: Path) -> tuple[list[Path], str | None]:

@@ -34,7 +34,7 @@ class Results:
         """The metrics.csv of each online run that `curves` could not use (missing, truncated, edited)."""
         paths = [run_dir(run.folder, run.run_id) / METRICS for run in self.runs.itertuples()
                  if getattr(run, "env_steps", 1) != 0]
-        return [path for path in paths if read_metrics(path) is None]
+        return sorted(path for path in paths if read_metrics(path) is None)
 
     def snapshot_files(self) -> dict[tuple, list[Path]]:
         """(algo, env, noise, seed) -> embedding snapshots, for the runs that wrote them (DIDA, TPIL)."""
