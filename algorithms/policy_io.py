@@ -14,6 +14,7 @@ that was trained (tests/test_policy_io.py): `bench eval` reproduces a run's fina
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -61,7 +62,11 @@ class PolicySnapshot:
         meta = json.loads((folder / "policy.json").read_text())
         if meta.get("format") != FORMAT:
             raise ValueError(f"{folder / 'policy.json'}: policy format {meta.get('format')!r}, expected {FORMAT}")
-        tensors = torch.load(folder / "policy.pt", weights_only=True)
+        try:  # weights only: a file that needs pickle's general objects is refused, not run
+            tensors = torch.load(folder / "policy.pt", weights_only=True)
+        except (pickle.UnpicklingError, EOFError, RuntimeError) as e:
+            raise ValueError(f"{folder / 'policy.pt'}: not a weights file this project wrote "
+                             f"({type(e).__name__})") from None
         net = mlp(meta["obs_dim"], meta["hidden"], meta["act_dim"], ACTIVATIONS[meta["activation"]])
         net.load_state_dict({k[4:]: v for k, v in tensors.items() if k.startswith("net.")})
         arrays = {k: v.numpy() for k, v in tensors.items() if not k.startswith("net.")}

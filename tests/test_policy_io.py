@@ -55,6 +55,26 @@ def test_bc_policy_round_trip_is_exact(tmp_path):
     assert np.array_equal(_reloaded(snapshot, tmp_path).act(obs), expected)
 
 
+class _Payload:
+    """An object a pickle-trusting loader would rebuild (and with it, run its __reduce__)."""
+
+    def __reduce__(self):
+        return (os.getpid, ())
+
+
+@pytest.mark.parametrize("content", [b"not a torch file", None])
+def test_a_policy_file_that_is_not_weights_is_refused_without_unpickling(tmp_path, content):
+    torch.manual_seed(0)
+    net, norm = mlp(11, [16, 16], 3), Standardizer(_states(200))
+    from_mlp(net, norm.mean, norm.std, -np.ones(3, np.float32), np.ones(3, np.float32)).save(tmp_path)
+    if content is None:
+        torch.save({"net.0.weight": _Payload()}, tmp_path / "policy.pt")  # pickled code, not tensors
+    else:
+        (tmp_path / "policy.pt").write_bytes(content)
+    with pytest.raises(ValueError, match=r"policy.pt: not a weights file this project wrote \((UnpicklingError|RuntimeError)\)"):
+        PolicySnapshot.load(tmp_path)
+
+
 @pytest.mark.parametrize("algo", ["ppo", "bc"])
 def test_bench_eval_reproduces_the_final_result(tiny_root, tmp_path, algo):
     out = tmp_path / "store"
