@@ -59,6 +59,23 @@ def mlp_forward(net: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
     return x
 
 
+def gaussian_heads(policy: ActorCriticPolicy, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """SB3's actor-critic up to its diagonal Gaussian, for a flat Box observation: the mean and std
+    of the actions and the value, (n, act_dim), (n, act_dim), (n, 1), SB3's operations on its values."""
+    features = obs.float().flatten(1)  # preprocess_obs (a flat Box: a float cast), FlattenExtractor
+    latent_pi = mlp_forward(policy.mlp_extractor.policy_net, features)
+    latent_vf = mlp_forward(policy.mlp_extractor.value_net, features)
+    mean_actions = F.linear(latent_pi, policy.action_net.weight, policy.action_net.bias)
+    action_std = torch.ones_like(mean_actions) * policy.log_std.exp()  # DiagGaussian.proba_distribution
+    values = F.linear(latent_vf, policy.value_net.weight, policy.value_net.bias)
+    return mean_actions, action_std, values
+
+
+def gaussian_log_prob(actions: torch.Tensor, mean_actions: torch.Tensor, action_std: torch.Tensor) -> torch.Tensor:
+    """`Normal(mean_actions, action_std).log_prob(actions)` summed over the action dims, as SB3 does."""
+    return (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log() - LOG_SQRT_2PI).sum(dim=1)
+
+
 @torch.no_grad()
 def clip_grad_norm(params: list[nn.Parameter], max_norm: float) -> None:
     """`torch.nn.utils.clip_grad_norm_(params, max_norm)` for CPU float tensors of one dtype, its
@@ -124,18 +141,12 @@ class FastActorCriticPolicy(ActorCriticPolicy):
     def forward(self, obs: torch.Tensor, deterministic: bool = False):
         if not (FastPPO.enabled and lean_policy_applies(self)):
             return super().forward(obs, deterministic)
-        features = obs.float().flatten(1)  # preprocess_obs (a flat Box: a float cast), FlattenExtractor
-        latent_pi = mlp_forward(self.mlp_extractor.policy_net, features)
-        latent_vf = mlp_forward(self.mlp_extractor.value_net, features)
-        values = F.linear(latent_vf, self.value_net.weight, self.value_net.bias)
-        mean_actions = F.linear(latent_pi, self.action_net.weight, self.action_net.bias)
-        action_std = torch.ones_like(mean_actions) * self.log_std.exp()  # DiagGaussian.proba_distribution
+        mean_actions, action_std, values = gaussian_heads(self, obs)
         if deterministic:
             actions = mean_actions
         else:  # Normal.rsample: loc + eps * scale, eps drawn as torch's _standard_normal draws it
             actions = mean_actions + torch.empty(mean_actions.shape, dtype=mean_actions.dtype).normal_() * action_std
-        log_prob = (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log()
-                    - LOG_SQRT_2PI).sum(dim=1)  # Normal.log_prob, summed over action dims
+        log_prob = gaussian_log_prob(actions, mean_actions, action_std)
         return actions.reshape((-1, *self.action_space.shape)), values, log_prob
 
 
@@ -187,7 +198,6 @@ class FastPPO(PPO):
         clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
         params = [p for group in policy.optimizer.param_groups for p in group["params"]]
         clipped_params = list(policy.parameters())
-        extractor = policy.mlp_extractor
         data = self._flattened_buffer()
         size = len(data["advantages"])
         logs: dict[str, list[torch.Tensor]] = {"pg": [], "clip": [], "value": [], "entropy": [], "kl": []}
@@ -201,15 +211,10 @@ class FastPPO(PPO):
                 batch = slice(start, start + self.batch_size)
                 obs, actions = shuffled["observations"][batch], shuffled["actions"][batch]
                 old_log_prob, advantages = shuffled["log_probs"][batch], shuffled["advantages"][batch]
-                features = obs.float().flatten(1)  # preprocess_obs (Box: a float cast), FlattenExtractor
-                latent_pi = mlp_forward(extractor.policy_net, features)
-                latent_vf = mlp_forward(extractor.value_net, features)
-                mean_actions = F.linear(latent_pi, policy.action_net.weight, policy.action_net.bias)
-                action_std = torch.ones_like(mean_actions) * policy.log_std.exp()  # DiagGaussian
-                log_prob = (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log()
-                            - LOG_SQRT_2PI).sum(dim=1)  # Normal.log_prob, summed over action dims
+                mean_actions, action_std, values = gaussian_heads(policy, obs)
+                values = values.flatten()
+                log_prob = gaussian_log_prob(actions, mean_actions, action_std)
                 entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
-                values = F.linear(latent_vf, policy.value_net.weight, policy.value_net.bias).flatten()
                 if self.normalize_advantage and len(advantages) > 1:
                     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
                 ratio = torch.exp(log_prob - old_log_prob)
