@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -19,22 +21,24 @@ class Results:
     folders: tuple[Path, ...]
     refused: pd.DataFrame  # ok runs of cells whose runs differ in settings: listed, never pooled
 
+    @cached_property
+    def _metrics(self) -> list[tuple[Any, Path, pd.DataFrame | None]]:
+        """Per run: its row, its metrics.csv, and that file read (`read_metrics`), once for all the
+        figures that draw from it."""
+        return [(run, path, read_metrics(path)) for run in self.runs.itertuples()
+                for path in [run_dir(run.folder, run.run_id) / METRICS]]
+
     def curves(self) -> pd.DataFrame:
         """Every run's metrics.csv stacked, with algo, env, noise, seed attached (`read_metrics`:
         only rows whose env steps and return are numbers)."""
-        frames = []
-        for run in self.runs.itertuples():
-            frame = read_metrics(run_dir(run.folder, run.run_id) / METRICS)
-            if frame is not None:
-                frame[["algo", "env", "noise", "seed"]] = run.algo, run.env, run.noise, run.seed
-                frames.append(frame)
+        frames = [frame.assign(algo=run.algo, env=run.env, noise=run.noise, seed=run.seed)
+                  for run, _, frame in self._metrics if frame is not None]
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
     def runs_without_curve(self) -> list[Path]:
         """The metrics.csv of each online run that `curves` could not use (missing, truncated, edited)."""
-        paths = [run_dir(run.folder, run.run_id) / METRICS for run in self.runs.itertuples()
-                 if getattr(run, "env_steps", 1) != 0]
-        return sorted(path for path in paths if read_metrics(path) is None)
+        return sorted(path for run, path, frame in self._metrics
+                      if frame is None and getattr(run, "env_steps", 1) != 0)
 
     def snapshot_files(self) -> dict[tuple, list[Path]]:
         """(algo, env, noise, seed) -> embedding snapshots, for the runs that wrote them (DIDA, TPIL)."""
