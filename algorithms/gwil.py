@@ -39,7 +39,8 @@ earned 990.8, standing ones 977.5-982.5 (-0.8 to -1.3%), and PPO learned to stan
 imitator steps (as the original standardises over its replay buffer) makes their spread the unit.
 The sigmoid then maps z to (0, 1): every step survived still earns a positive reward (on Hopper,
 which ends when the agent falls and whose expert never falls, a reward negative for half the steps,
-as the original's z, teaches the agent to fall), but a step 2 std better than the buffer earns
+as the original's z, teaches the agent to fall: `reward_map: identity`, trained, falls within 13-51
+steps in 6 of 6 runs, docs/tuning.md), but a step 2 std better than the buffer earns
 ~0.9 and one 2 std worse ~0.1. Measured (tests/test_gwil.py's episodes: demonstration 1 against
 demonstration 0, 1,000 steps standing on demonstration 0's first state and action with a tiny
 drift): with the two in one first rollout the expert episode earns 692-704, the standing one
@@ -152,14 +153,15 @@ def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int
     return np.repeat(-len(kept) * costs, stride)[:len(points)], float(costs.sum())
 
 
-RewardMap = Literal["sigmoid", "softplus"]
-REWARD_MAPS = {"sigmoid": expit, "softplus": lambda z: np.logaddexp(0.0, z)}
+RewardMap = Literal["sigmoid", "softplus", "identity"]
+REWARD_MAPS = {"sigmoid": expit, "softplus": lambda z: np.logaddexp(0.0, z), "identity": lambda z: z}
 
 
 class RewardStandardiser:
     """map((g - mean) / std) with the mean and std of the last `size` raw rewards pushed, or,
     given `reference` raw rewards (the demonstrations' own), with theirs, fixed; `map` sigmoid
-    (bounded in (0, 1)) or softplus (the adversarial methods' form, unbounded above)."""
+    (bounded in (0, 1)), softplus (the adversarial methods' form, unbounded above) or identity (z
+    itself, the original's: sign-neutral, its mean over the reference 0)."""
 
     def __init__(self, size: int, reference: np.ndarray | None = None, reward_map: RewardMap = "sigmoid"):
         if reward_map not in REWARD_MAPS:

@@ -216,6 +216,8 @@ def cmd_run(args) -> int:
     options = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
     check_backend(args.backend, options)
     get_preset(args.preset)
+    if args.workers < 1:  # here, so --dry-run refuses it too (run_sweep checks it for library callers)
+        raise UserError(f"--workers must be at least 1, got {args.workers}")
     if args.suite:
         if args.algo or args.env:
             raise UserError("--suite fixes the grid; do not combine it with --algo or --env")

@@ -168,6 +168,7 @@ def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_r
     (["--suite", "table9"], "unknown suite 'table9'"),
     (["--algo", "bc", "--env", "hopper", "--seeds", "0"], "--seeds must be between 1 and 1000"),
     (["--algo", "bc", "--env", "hopper", "--workers", "0"], "--workers must be at least 1"),
+    (["--algo", "bc", "--env", "hopper", "--workers", "0", "--dry-run"], "--workers must be at least 1, got 0"),
     (["--algo", "bc", "--env", "hopper", "--steps", "-5"], "--steps must be a positive number"),
     (["--algo", "bc"], "give --algo and --env"),
 ])
