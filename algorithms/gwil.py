@@ -209,6 +209,9 @@ class GwilSettings:
     ppo: LearnerSettings
     distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's
     reward_map: RewardMap = "sigmoid"  # what the standardised reward z passes through (docstring)
+    # the standardised reward z of the absorbing state after a termination (DAC's treatment, paid
+    # for the rest of PPO's discounted horizon on the terminating step); None: nothing after it
+    absorbing_reward: float | None = None
 
 
 class GwilRewardModel:
@@ -240,6 +243,10 @@ class GwilRewardModel:
                                                    self.expert_distances, self.max_points, self.imitator_scale)[0]
                                         for s, a in other_episodes])
         self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
+        # what the absorbing state's reward, forever after a termination, is worth on the terminating step
+        absorbing = cfg.get("absorbing_reward")
+        self.after_termination = (None if absorbing is None else cfg["ppo"]["gamma"] / (1 - cfg["ppo"]["gamma"])
+                                  * float(self.standardiser.map(np.float64(absorbing))))
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
@@ -274,7 +281,10 @@ class GwilRewardModel:
     def rewards(self, batch: Batch) -> np.ndarray:
         raw, gws, still_open = self.raw_rewards(batch)
         self._pending = {"raw": raw, "gw": gws, "open": still_open}
-        return self.standardiser(raw)
+        rewards = self.standardiser(raw)
+        if self.after_termination is not None:
+            rewards = rewards + self.after_termination * (batch["dones"] & ~batch["truncated"]).reshape(-1)
+        return rewards
 
     def update(self, batch: Batch, progress: float) -> dict[str, float]:
         pending = self._pending

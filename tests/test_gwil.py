@@ -229,3 +229,18 @@ def test_the_reward_map_is_sigmoid_softplus_or_identity_of_the_standardised_rewa
     np.testing.assert_allclose(RewardStandardiser(10, reward_map="identity")(raw), z, rtol=1e-12)
     with pytest.raises(ValueError, match="unknown reward_map 'tanh'; valid: sigmoid, softplus, identity"):
         RewardStandardiser(10, reward_map="tanh")
+
+
+def test_an_absorbing_reward_is_paid_on_terminating_steps_only(demos):
+    """DAC's absorbing state for a sign-neutral reward: a termination is paid the absorbing state's
+    z for the rest of the discounted horizon, gamma / (1 - gamma) * z; a time-limit end is not."""
+    expert = demos["none"].episodes[0]
+    batch = _episodes_batch((_imitator_states(60), _random_actions(60)), (_imitator_states(40), _random_actions(40, seed=3)))
+    batch["truncated"] = np.zeros(100, dtype=bool)
+    batch["truncated"][99] = True  # the second episode hits the time limit, the first falls
+    plain = _model(expert, reward_map="identity").rewards(batch)
+    cfg = {"reward_map": "identity", "absorbing_reward": -10.0, "ppo": {"gamma": 0.99}}
+    absorbing = _model(expert, **cfg).rewards(batch)
+    expected = plain.copy()
+    expected[59] += 0.99 / 0.01 * -10.0
+    np.testing.assert_allclose(absorbing, expected, rtol=1e-12)
