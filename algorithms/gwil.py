@@ -220,10 +220,10 @@ class GwilRewardModel:
     move with `update`, the rollout's rewards use them as they stood before it."""
 
     def __init__(self, expert_states: np.ndarray, expert_actions: np.ndarray, cfg: dict,
-                 other_episodes: list[tuple[np.ndarray, np.ndarray]] = ()):
+                 other_episodes: list[tuple[np.ndarray, np.ndarray]] = (), gamma: float | None = None):
         """expert_states s_0..s_{T-1} (noisy) and the actions a_0..a_{T-1} taken in them;
         `other_episodes` (states, actions) of other demonstrations, for `reward_reference:
-        demonstrations`."""
+        demonstrations`; `gamma`, the learner's discount, for `absorbing_reward`."""
         self.max_points, self.action_weight = cfg["max_points"], cfg["action_weight"]
         self.action_scale = total_std(expert_actions)
         points = state_action_points(expert_states, expert_actions, total_std(expert_states),
@@ -245,8 +245,10 @@ class GwilRewardModel:
         self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
         # what the absorbing state's reward, forever after a termination, is worth on the terminating step
         absorbing = cfg.get("absorbing_reward")
-        self.after_termination = (None if absorbing is None else cfg["ppo"]["gamma"] / (1 - cfg["ppo"]["gamma"])
-                                  * float(self.standardiser.map(np.float64(absorbing))))
+        if absorbing is not None and gamma is None:
+            raise ValueError("absorbing_reward needs the learner's discount (gamma)")
+        self.after_termination = (None if absorbing is None
+                                  else gamma / (1 - gamma) * float(self.standardiser.map(np.float64(absorbing))))
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
@@ -311,17 +313,18 @@ def reference_episodes(ctx: RunContext) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(e.states[:-1], e.actions) for e in picked if e is not episodes[first]]
 
 
-def reward_model(ctx: RunContext) -> GwilRewardModel:
-    return GwilRewardModel(*expert_trajectory(ctx), ctx.config, reference_episodes(ctx))
+def reward_model(ctx: RunContext, gamma: float) -> GwilRewardModel:
+    """The run's model; `gamma`: the discount of the learner that trains on its rewards."""
+    return GwilRewardModel(*expert_trajectory(ctx), ctx.config, reference_episodes(ctx), gamma)
 
 
 def train(ctx: RunContext) -> None:
-    train_with_reward_model(ctx, reward_model(ctx))
+    train_with_reward_model(ctx, reward_model(ctx, ctx.config["ppo"]["gamma"]))
 
 
 def train_sac(ctx: RunContext) -> None:
     from algorithms.gwil_sac import train_gwil_sac
-    train_gwil_sac(ctx, reward_model(ctx))
+    train_gwil_sac(ctx, reward_model(ctx, ctx.config["sac"]["gamma"]))
 
 
 GWIL_VARIANTS = [

@@ -42,7 +42,8 @@ class EpisodeRelabelCallback(BaseCallback):
         episode = {"observations": buffer.observations[rows, 0], "actions": buffer.actions[rows, 0],
                    "next_observations": buffer.next_observations[rows, 0],
                    "true_rewards": buffer.rewards[rows, 0].astype(np.float64),
-                   "dones": buffer.dones[rows, 0].astype(bool), "segment_ids": np.zeros(n, dtype=np.int64)}
+                   "dones": buffer.dones[rows, 0].astype(bool), "truncated": buffer.timeouts[rows, 0].astype(bool),
+                   "segment_ids": np.zeros(n, dtype=np.int64)}
         learned, diagnostics = relabel_and_learn(self.reward_model, episode, self.num_timesteps, self.budget,
                                                  self.timings)
         buffer.rewards[rows, 0] = learned

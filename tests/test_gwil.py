@@ -239,8 +239,8 @@ def test_an_absorbing_reward_is_paid_on_terminating_steps_only(demos):
     batch["truncated"] = np.zeros(100, dtype=bool)
     batch["truncated"][99] = True  # the second episode hits the time limit, the first falls
     plain = _model(expert, reward_map="identity").rewards(batch)
-    cfg = {"reward_map": "identity", "absorbing_reward": -10.0, "ppo": {"gamma": 0.99}}
-    absorbing = _model(expert, **cfg).rewards(batch)
+    absorbing = GwilRewardModel(expert.states[:-1], expert.actions,
+                                {**CFG, "reward_map": "identity", "absorbing_reward": -10.0}, gamma=0.99).rewards(batch)
     expected = plain.copy()
     expected[59] += 0.99 / 0.01 * -10.0
     np.testing.assert_allclose(absorbing, expected, rtol=1e-12)
