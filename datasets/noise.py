@@ -226,8 +226,10 @@ def parse_noise(text: str) -> tuple[str, dict[str, float]]:
             raise UserError(f"noise parameter {key!r} must be a number, got {value!r}") from None
         if not math.isfinite(params[key]):
             raise UserError(f"noise parameter {key!r} must be a finite number, got {value!r}")
-    if params.get("sigma", 0.0) < 0 or not 0.0 <= params.get("rate", 0.0) <= 1.0:
-        raise UserError(f"noise {text!r}: sigma must be >= 0 and rate in [0, 1]")
+    if params.get("sigma", 0.0) < 0:
+        raise UserError(f"noise {text!r}: sigma must be >= 0, got {params['sigma']:g}")
+    if not 0.0 <= params.get("rate", 0.0) <= 1.0:
+        raise UserError(f"noise {text!r}: rate must be in [0, 1], got {params['rate']:g}")
     if name == "combined" and (any(v not in (0.0, 1.0) for v in params.values()) or not any(params.values())):
         raise UserError(f"noise {text!r}: each part's flag must be 0 (left out) or 1, and one part at least kept")
     return name, params

@@ -173,6 +173,11 @@ def test_parse_and_canonical_spelling():
     for bad in ("gauss", "gaussian:scale=2", "gaussian:sigma=x", "gaussian:sigma=-1", "shuffle:rate=1"):
         with pytest.raises(UserError):
             parse_noise(bad)
+    # an out-of-range value is named alone, with what was given
+    with pytest.raises(UserError, match=r"^noise 'gaussian:sigma=-1': sigma must be >= 0, got -1$"):
+        parse_noise("gaussian:sigma=-1")
+    with pytest.raises(UserError, match=r"^noise 'dropout:rate=1.5': rate must be in \[0, 1\], got 1.5$"):
+        parse_noise("dropout:rate=1.5")
 
 
 def test_broken_pairing_never_pairs_an_index_with_itself():
