@@ -12,10 +12,16 @@ the action block by the expert actions' total std sigma_a (both sides act in the
 space), weighted by `action_weight` w (1: at the expert's scales the two blocks have the same total
 std). Total std = sqrt of the sum of the coordinates' variances, so a permutation of coordinates
 leaves it unchanged. The expert side's sigma_s is its own trajectory's (a noise that scales the
-states does not change how much the actions weigh); the imitator's is the running total std of all
-imitator states seen so far (updated after each rollout; the first rollout uses its own), a fixed
-unit like the original's raw one: an imitator whose states barely move is seen as barely moving,
-not blown up to the expert's size.
+states does not change how much the actions weigh); the imitator's (`imitator_unit`) is by default
+the running total std of all imitator states seen so far (updated after each rollout; the first
+rollout uses its own), meant as a fixed unit like the original's raw one, so that an imitator
+whose states barely move is seen as barely moving. It is not fixed: while a policy stands, its
+states come to dominate the running statistics and the unit shrinks toward the policy's own sway,
+which blows the sway up toward the expert's size (session 16: a standing policy's raw GW reward
+climbed from -0.048 to -0.011 per step, the expert's -0.014, under `distance_scale: expert_max`).
+`first_rollout` fixes the unit at the first rollout's (a random policy's states, total std ~3.1 on
+Hopper against the expert's 6.7); `expert` uses the expert trajectory's own (the right unit when
+the noise keeps the state's scale, as none and shuffle do; off by the noise's scale otherwise).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -212,6 +218,9 @@ class GwilSettings:
     # the standardised reward z of the absorbing state after a termination (DAC's treatment, paid
     # for the rest of PPO's discounted horizon on the terminating step); None: nothing after it
     absorbing_reward: float | None = None
+    # the imitator's state unit: the running total std of its states so far, fixed at its first
+    # rollout's, or the expert trajectory's own (right where the noise keeps the state's scale)
+    imitator_unit: Literal["running", "first_rollout", "expert"] = "running"
 
 
 class GwilRewardModel:
@@ -249,11 +258,15 @@ class GwilRewardModel:
             raise ValueError("absorbing_reward needs the learner's discount (gamma)")
         self.after_termination = (None if absorbing is None
                                   else gamma / (1 - gamma) * float(self.standardiser.map(np.float64(absorbing))))
+        self.unit = cfg.get("imitator_unit", "running")
+        self.fixed_unit = total_std(expert_states) if self.unit == "expert" else None
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
 
     def state_scale(self, batch: Batch) -> float:
+        if self.fixed_unit is not None:
+            return self.fixed_unit
         if self.state_stats is None:
             return total_std(batch["observations"])
         return float(np.sqrt(self.state_stats.var.sum()))
@@ -292,10 +305,13 @@ class GwilRewardModel:
         pending = self._pending
         self.standardiser.push(pending["raw"])
         self.carry = pending["open"]
+        if self.unit == "first_rollout" and self.fixed_unit is None:
+            self.fixed_unit = total_std(batch["observations"])
         if self.state_stats is None:
             self.state_stats = RunningMeanStd(shape=batch["observations"].shape[1:])
         self.state_stats.update(batch["observations"])
         return {"gw_distance": float(np.mean(pending["gw"])), "gw_segments": float(len(pending["gw"])),
+                "gw_imitator_unit": self.state_scale(batch),
                 "gw_raw_reward_mean": float(pending["raw"].mean()),
                 "gw_raw_reward_std": float(self.standardiser.recent.std())}
 

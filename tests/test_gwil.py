@@ -244,3 +244,24 @@ def test_an_absorbing_reward_is_paid_on_terminating_steps_only(demos):
     expected = plain.copy()
     expected[59] += 0.99 / 0.01 * -10.0
     np.testing.assert_allclose(absorbing, expected, rtol=1e-12)
+
+
+def test_the_imitator_unit_runs_freezes_at_the_first_rollout_or_is_the_experts(demos):
+    """A standing imitator's running unit shrinks to its own sway, which blows the sway up to the
+    expert's size; `first_rollout` keeps the first rollout's unit, `expert` the expert's own."""
+    expert = demos["none"].episodes[0]
+    wide = _episodes_batch((_imitator_states(200), _random_actions(200)))
+    narrow = _episodes_batch((0.01 * _imitator_states(200), _random_actions(200)))
+    from algorithms.gwil import total_std
+    units = {}
+    for unit in ("running", "first_rollout", "expert"):
+        model = _model(expert, imitator_unit=unit)
+        first = model.state_scale(wide)
+        for batch in (wide, *[narrow] * 30):
+            model.rewards(batch)
+            model.update(batch, 0.0)
+        units[unit] = (first, model.state_scale(narrow))
+    assert units["running"][0] == pytest.approx(total_std(wide["observations"]))
+    assert units["running"][1] < 0.5 * units["running"][0]  # it follows the narrow rollouts down
+    assert units["first_rollout"] == pytest.approx((total_std(wide["observations"]),) * 2)
+    assert units["expert"] == pytest.approx((total_std(expert.states[:-1]),) * 2)
