@@ -1,11 +1,18 @@
 """GWIL (Fickinger et al. 2022, Gromov-Wasserstein imitation learning) on the shared core.
 
 Per imitator episode, the Gromov-Wasserstein coupling T between the episode's state-action
-points (s_t, a_t) and one expert episode's (noisy states, clean actions), each side's Euclidean
-distance matrix divided by its maximum, uniform marginals, square loss (POT's exact
-`ot.gromov.gromov_wasserstein`). GW only compares distances *within* each domain, so it never
-needs the two state spaces to match: a permutation of the state's coordinates (shuffle noise)
-leaves it exactly unchanged, a general matrix does not.
+points (s_t, a_t) and one expert episode's (noisy states, clean actions), Euclidean distance
+matrices (the expert's divided by its maximum, the imitator's by the same number: `distance_scale`
+below), uniform marginals, square loss (POT's exact `ot.gromov.gromov_wasserstein`). GW only
+compares distances *within* each domain, so it never needs the two state spaces to match: a
+permutation of the state's coordinates (shuffle noise) leaves it exactly unchanged, a general
+matrix does not.
+
+The defaults since session 16 (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every
+variant trained): distances in the expert's unit, the imitator's states in a unit fixed at its
+first rollout, the reward standardised by the demonstrations' own, action weight 0.3. With the
+original's forms (each side's distances by their own maximum, standardised over recent imitator
+steps) and a running imitator unit, GWIL stood still on clean Hopper in 3 of 3 seeds.
 
 Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
 the action block by the expert actions' total std sigma_a (both sides act in the same clean action
@@ -37,7 +44,10 @@ T_kl, as g_i = -n c_i (the paper's Eq. 5 times n: an episode's mean raw reward i
 distance, whatever its length).
 
 Standardised reward: r_i = sigmoid((g_i - m) / s), with m, s the mean and std of the raw rewards
-of the last `reward_buffer` steps of earlier rollouts (the first rollout: its own). Why: raw
+of the demonstrations after the imitated one, coupled against it (`reward_reference:
+demonstrations`, the default: the zero point is an expert step, so surviving as the imitator's
+own average earns nothing), or of the last `reward_buffer` steps of earlier rollouts
+(`imitator`, the original's; the first rollout: its own). Why standardise at all: raw
 rewards are small numbers close together (on Hopper an expert episode's mean is about -0.02, one
 standing still -0.07 to -0.08, steps within an episode spread by 0.01-0.03), so a constant that
 keeps them positive (the former 1 + g) is a survival bonus that drowns them: an expert episode
@@ -68,20 +78,24 @@ piece is coupled as part of the whole episode so far (carry + piece). So:
   standardisation is a per-step function of the raw reward, so the same holds after it.
 
 Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and deviates, and why:
-- follows: state-action points (`gw_include_actions_*`: true), distances normalised by their max,
-  uniform marginals, exact GW (the README's runs: `gw_entropic=false`), one expert trajectory
-  (episode `expert_episode` of the noisy demonstrations), reward from each step's share of the GW
-  cost, rewards standardised over recent imitator steps (`gw_normalize=true`), complete episodes
-  coupled (the original couples an episode when it ends).
+- follows: state-action points (`gw_include_actions_*`: true), uniform marginals, exact GW (the
+  README's runs: `gw_entropic=false`), one expert trajectory (episode `expert_episode` of the
+  noisy demonstrations), reward from each step's share of the GW cost, rewards standardised
+  (`gw_normalize=true`; by what: below), complete episodes coupled (the original couples an
+  episode when it ends).
 - deviates: the state and action blocks are scaled (above); the original concatenates raw values,
   where on Hopper the actions (total std 1.0 against the states' 6.7) would weigh ~2%, and a noise
   that scales the states would change that share.
 - deviates: the raw reward is -n c_i, not -c_i (so it does not scale with 1 / episode length: with
   -c_i a short episode's steps would look worse than a long one's for its length alone).
-- deviates: standardised over the last `reward_buffer` steps, not the whole replay buffer (the
-  imitator changes; old episodes say little about the current one), once, when the rollout (with
-  SAC: the episode) is relabelled, with the statistics of earlier rollouts (the original
-  re-standardises its whole buffer at every sample), and mapped through a sigmoid (above).
+- deviates (defaults since session 16): distances in the expert's unit, not each side's own
+  maximum (the original's normalisation is blind to size, so a standing policy was coupled as a
+  full-size gait); the imitator's states in a unit fixed at its first rollout; standardised by
+  the demonstrations' raw rewards, not the imitator's (the original's, selectable as
+  `imitator`: over the last `reward_buffer` steps rather than the whole replay buffer, once, when
+  the rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
+  buffer at every sample); mapped through a sigmoid (above). Trained with the original's forms,
+  PPO stands still on clean Hopper (docs/tuning.md).
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
   trained on before it ends (above); with SAC every episode is coupled complete.
