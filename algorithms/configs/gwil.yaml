@@ -1,8 +1,9 @@
-# GWIL (Fickinger et al. 2022). The coupling's settings are the original's (state-action points,
-# distances normalised by their max, uniform marginals, square loss, exact GW, one expert
-# trajectory, rewards standardised over recent imitator steps); `max_points` and `expert_points`
-# are ours: the stride subsampling that keeps GW cheap (docs/tuning.md); `action_weight` and
-# `reward_buffer` and the sigmoid they feed are explained in algorithms/gwil.py's docstring.
+# GWIL (Fickinger et al. 2022). From the original: state-action points, uniform marginals, square
+# loss, exact GW, one expert trajectory, standardised rewards. Ours, measured (docs/tuning.md,
+# GWIL): `max_points` and `expert_points`, the stride subsampling that keeps GW cheap; the
+# distance scale, the imitator's unit and the reward's reference (below: the original's forms
+# stood still on clean Hopper); `action_weight`, `reward_buffer` and the sigmoid they feed are
+# explained in algorithms/gwil.py's docstring.
 # `sac` is for the gwil-sac variant only: SB3's SAC defaults (the original used SAC with
 # (256, 256) networks), learning_starts capped at a quarter of the budget so small budgets train.
 default:
