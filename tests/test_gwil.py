@@ -265,3 +265,38 @@ def test_the_imitator_unit_runs_freezes_at_the_first_rollout_or_is_the_experts(d
     assert units["running"][1] < 0.5 * units["running"][0]  # it follows the narrow rollouts down
     assert units["first_rollout"] == pytest.approx((total_std(wide["observations"]),) * 2)
     assert units["expert"] == pytest.approx((total_std(expert.states[:-1]),) * 2)
+
+
+def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_stands():
+    """gwil.yaml's defaults (distances in the expert's unit, the imitator's states in the expert's
+    unit): the expert's own episode earns far more than the same motion at half its size or a
+    standing episode, and still does after many rollouts of standing (the running unit shrinks
+    instead: the test above). With the first rollout's unit (a random policy's states, about half
+    the expert's spread) the half-size motion is what earns, and the expert's own episode nothing."""
+    from algorithms.base import env_settings
+    from datasets.anchor import random_episodes
+    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
+    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
+    first = _episodes_batch(*[(e.states[:-1], e.actions) for e in random_episodes("hopper", 0, 2048).episodes])
+    expert = clean.episodes[1]
+    centre = expert.states[:-1].mean(0)
+    half_size = (centre + (expert.states[:-1] - centre) / 2.2, expert.actions)
+    probe = _episodes_batch((expert.states[:-1], expert.actions), half_size, _standing(clean.episodes[0], 1))
+    standing = _episodes_batch(_standing(clean.episodes[0], 0))
+    paid = {}
+    for unit in ("expert", "first_rollout"):
+        cfg = {**env_settings("gwil.yaml", "hopper"), "imitator_unit": unit}
+        model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
+        model.rewards(first)
+        model.update(first, 0.0)
+        before = model.rewards(probe)
+        for _ in range(20):
+            model.rewards(standing)
+            model.update(standing, 0.0)
+        after = model.rewards(probe)
+        paid[unit] = [(r[:1000].sum(), r[1000:2000].sum(), r[2000:].sum()) for r in (before, after)]
+    assert env_settings("gwil.yaml", "hopper")["imitator_unit"] == "expert"
+    for expert_sum, half_sum, standing_sum in paid["expert"]:
+        assert expert_sum > 300 and expert_sum > 10 * half_sum and expert_sum > 1000 * standing_sum, paid["expert"]
+    assert paid["expert"][1] == pytest.approx(paid["expert"][0])  # a fixed unit: standing changes nothing
+    assert all(half_sum > 10 * expert_sum for expert_sum, half_sum, _ in paid["first_rollout"]), paid["first_rollout"]

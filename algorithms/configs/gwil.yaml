@@ -12,11 +12,11 @@ default:
   expert_points: 50  # and the expert trajectory on this many
   action_weight: 0.3  # the action block's total std against the state block's (0: states only) [1.0]
   # session 16 (docs/tuning.md, GWIL; the first values in brackets): distances in the expert's
-  # unit, the imitator's states in a unit fixed at its first rollout, the reward's zero point an
-  # expert step. With them GWIL leaves standing on clean Hopper in 3 of 3 seeds (the defaults
-  # before: 0 of 3)
+  # unit and the imitator's states in the expert trajectory's own unit (one unit for both sides,
+  # right where the noise keeps the state's scale), the reward's zero point an expert step. With
+  # them two of three seeds hop on clean Hopper (the defaults before: three of three stood)
   distance_scale: expert_max  # [episode_max, the original's: each side's distances by their own maximum]
-  imitator_unit: first_rollout  # [running: it shrinks toward a standing policy's own sway]
+  imitator_unit: expert  # [running: it shrinks toward a standing policy's own sway]
   reward_reference: demonstrations  # standardise by: imitator (recent imitator steps) | demonstrations (below) [imitator]
   reference_episodes: 3  # demonstrations after the imitated one whose raw rewards standardise (demonstrations)
   reward_buffer: 20480  # raw rewards of this many recent imitator steps standardise a rollout's
