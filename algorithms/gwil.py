@@ -9,8 +9,8 @@ permutation of the state's coordinates (shuffle noise) leaves it exactly unchang
 matrix does not.
 
 The defaults since session 16 (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every
-variant trained): distances in the expert's unit, the imitator's states in a unit fixed at its
-first rollout, the reward standardised by the demonstrations' own, action weight 0.3. With the
+variant trained): distances and the imitator's states in the expert trajectory's unit, the reward
+standardised by the demonstrations' own, action weight 0.3. With the
 original's forms (each side's distances by their own maximum, standardised over recent imitator
 steps) and a running imitator unit, GWIL stood still on clean Hopper in 3 of 3 seeds.
 
@@ -20,15 +20,16 @@ space), weighted by `action_weight` w (1: at the expert's scales the two blocks 
 std). Total std = sqrt of the sum of the coordinates' variances, so a permutation of coordinates
 leaves it unchanged. The expert side's sigma_s is its own trajectory's (a noise that scales the
 states does not change how much the actions weigh); the imitator's (`imitator_unit`) is by default
-the running total std of all imitator states seen so far (updated after each rollout; the first
-rollout uses its own), meant as a fixed unit like the original's raw one, so that an imitator
-whose states barely move is seen as barely moving. It is not fixed: while a policy stands, its
-states come to dominate the running statistics and the unit shrinks toward the policy's own sway,
-which blows the sway up toward the expert's size (session 16: a standing policy's raw GW reward
-climbed from -0.048 to -0.011 per step, the expert's -0.014, under `distance_scale: expert_max`).
+the same, the expert trajectory's (`expert`: one unit for both sides, the right one where the
+noise keeps the state's scale, as none and shuffle do; off by the noise's scale otherwise), so an
+imitator whose states barely move is seen as barely moving. `running` (the default until session
+16) is the running total std of all imitator states seen so far; it is not a fixed unit: while a
+policy stands, its states come to dominate the statistics and the unit shrinks toward its own
+sway, which blows the sway up toward the expert's size (a standing policy's raw GW reward climbed
+from -0.048 to -0.011 per step, the expert's -0.014, under `distance_scale: expert_max`).
 `first_rollout` fixes the unit at the first rollout's (a random policy's states, total std ~3.1 on
-Hopper against the expert's 6.7); `expert` uses the expert trajectory's own (the right unit when
-the noise keeps the state's scale, as none and shuffle do; off by the noise's scale otherwise).
+Hopper against the expert's 6.7), in which the expert's own motion looks 2.2x too large: it pays
+a half-size gait (tests/test_gwil.py).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -90,7 +91,8 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
   -c_i a short episode's steps would look worse than a long one's for its length alone).
 - deviates (defaults since session 16): distances in the expert's unit, not each side's own
   maximum (the original's normalisation is blind to size, so a standing policy was coupled as a
-  full-size gait); the imitator's states in a unit fixed at its first rollout; standardised by
+  full-size gait); the imitator's states in the expert trajectory's unit, not a running one of
+  its own (which shrinks while it stands, "Points" above); standardised by
   the demonstrations' raw rewards, not the imitator's (the original's, selectable as
   `imitator`: over the last `reward_buffer` steps rather than the whole replay buffer, once, when
   the rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
@@ -232,8 +234,9 @@ class GwilSettings:
     # the standardised reward z of the absorbing state after a termination (DAC's treatment, paid
     # for the rest of PPO's discounted horizon on the terminating step); None: nothing after it
     absorbing_reward: float | None = None
-    # the imitator's state unit: the running total std of its states so far, fixed at its first
-    # rollout's, or the expert trajectory's own (right where the noise keeps the state's scale)
+    # the imitator's state unit: the expert trajectory's own (right where the noise keeps the
+    # state's scale; gwil.yaml's default), the running total std of its states so far (drifts), or
+    # fixed at its first rollout's (pays a half-size gait on Hopper); docstring, "Points"
     imitator_unit: Literal["running", "first_rollout", "expert"] = "running"
 
 
