@@ -324,9 +324,10 @@ class GwilRewardModel:
         self.carry = pending["open"]
         if self.unit == "first_rollout" and self.fixed_unit is None:
             self.fixed_unit = total_std(batch["observations"])
-        if self.state_stats is None:
-            self.state_stats = RunningMeanStd(shape=batch["observations"].shape[1:])
-        self.state_stats.update(batch["observations"])
+        if self.unit == "running":  # the fixed units never read these statistics
+            if self.state_stats is None:
+                self.state_stats = RunningMeanStd(shape=batch["observations"].shape[1:])
+            self.state_stats.update(batch["observations"])
         return {"gw_distance": float(np.mean(pending["gw"])), "gw_segments": float(len(pending["gw"])),
                 "gw_imitator_unit": self.state_scale(batch),
                 "gw_raw_reward_mean": float(pending["raw"].mean()),

@@ -210,14 +210,13 @@ def cmd_run(args) -> int:
     from benchmark.executors import BACKEND_OPTIONS, check_backend
     from benchmark.presets import get_preset
     from benchmark.suites import get_suite
-    from benchmark.sweep import grid_specs, make_grid, run_sweep
+    from benchmark.sweep import check_workers, grid_specs, make_grid, run_sweep
 
     flags = dict.fromkeys(name for names in BACKEND_OPTIONS.values() for name in names)
     options = {k: getattr(args, k) for k in flags if getattr(args, k) is not None}
     check_backend(args.backend, options)
     get_preset(args.preset)
-    if args.workers < 1:  # here, so --dry-run refuses it too (run_sweep checks it for library callers)
-        raise UserError(f"--workers must be at least 1, got {args.workers}")
+    check_workers(args.workers)  # before --dry-run prints a plan
     if args.suite:
         if args.algo or args.env:
             raise UserError("--suite fixes the grid; do not combine it with --algo or --env")

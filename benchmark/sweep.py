@@ -127,12 +127,17 @@ def check_writable(out_dir: Path) -> None:
         raise UserError(f"output folder {out_dir} is not writable ({probe} is not a writable folder)")
 
 
+def check_workers(workers: int) -> None:
+    """One check for the CLI (before --dry-run prints a plan) and for library callers of run_sweep."""
+    if workers < 1:
+        raise UserError(f"--workers must be at least 1, got {workers}")
+
+
 def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = "local",
               options: dict | None = None) -> int:
     """Run what is missing on `backend` (with its `options`, e.g. {"address": "auto"} for ray);
     returns the exit code (0 all ok, 1 some failed)."""
-    if workers < 1:
-        raise UserError(f"--workers must be at least 1, got {workers}")
+    check_workers(workers)
     check_writable(out_dir)
     unique = list({s.run_id: s for s in specs}.values())
     done = finished_results(out_dir) if out_dir.exists() else {}
