@@ -31,6 +31,17 @@ from -0.048 to -0.011 per step, the expert's -0.014, under `distance_scale: expe
 Hopper against the expert's 6.7), in which the expert's own motion looks 2.2x too large: it pays
 a half-size gait (tests/test_gwil.py).
 
+Integral (`integral_weight`, off by default). GW compares distances, so it cannot see a constant
+added to a coordinate: the expert's episode with its forward velocity centred (a hop in place)
+earns exactly the expert's reward, and on clean Hopper the in-place hop a trained seed found is
+paid more than every demonstration (666 against 517-568 per 1,000 steps; the forward hops of the
+other seeds 260-284: `python -m algorithms.gwil_probe`). A third block, the episode's running
+sum of states so far over `integral_horizon` steps (the expert trajectory's length, or the
+episode's own), sees it: for a velocity coordinate the sum is the distance travelled. It keeps
+GW's invariances under the paper's noises (sum(A s) = A sum(s) with B = 0; zero-mean Gaussian
+noise adds a random walk). At weight 10 the expert earns >3x its centred copy (tests); trained,
+it learns worse (docs/tuning.md, GWIL).
+
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
 exactly the expert episode's GW distance (tests/test_gwil.py), and a policy that stands and sways
@@ -155,11 +166,16 @@ def total_std(x: np.ndarray) -> float:
 
 
 def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: float,
-                        action_scale: float, action_weight: float) -> np.ndarray:
-    """(s / state_scale, action_weight * a / action_scale) per step; states only at weight 0."""
+                        action_scale: float, action_weight: float,
+                        integral_weight: float = 0.0, horizon: int = 1) -> np.ndarray:
+    """(s / state_scale, action_weight * a / action_scale) per step; states only at weight 0; with
+    `integral_weight`, a third block: the episode's running sum of states so far divided by
+    `horizon` (the expert trajectory's length) in the same unit ("Integral" in the docstring)."""
     blocks = [states / (state_scale or 1.0)]
     if action_weight:
         blocks.append(action_weight * actions / (action_scale or 1.0))
+    if integral_weight:
+        blocks.append(integral_weight * np.cumsum(states, axis=0) / (horizon * (state_scale or 1.0)))
     return np.hstack(blocks)
 
 
@@ -238,6 +254,12 @@ class GwilSettings:
     # state's scale; gwil.yaml's default), the running total std of its states so far (drifts), or
     # fixed at its first rollout's (pays a half-size gait on Hopper); docstring, "Points"
     imitator_unit: Literal["running", "first_rollout", "expert"] = "running"
+    # the weight of the points' third block, the running sum of the states (docstring, "Integral");
+    # 0: no such block, the original's points
+    integral_weight: NonNegativeFloat = 0.0
+    # what the running sum is divided by: the expert trajectory's length (a short episode's sum
+    # stays short) or the episode's own so far (its sum ends at its mean state, as the expert's)
+    integral_horizon: Literal["expert", "episode"] = "expert"
 
 
 class GwilRewardModel:
@@ -252,8 +274,9 @@ class GwilRewardModel:
         demonstrations`; `gamma`, the learner's discount, for `absorbing_reward`."""
         self.max_points, self.action_weight = cfg["max_points"], cfg["action_weight"]
         self.action_scale = total_std(expert_actions)
-        points = state_action_points(expert_states, expert_actions, total_std(expert_states),
-                                     self.action_scale, self.action_weight)
+        self.integral_weight, self.horizon = cfg.get("integral_weight", 0.0), len(expert_states)
+        self.integral_horizon = cfg.get("integral_horizon", "expert")
+        points = self.points(expert_states, expert_actions, total_std(expert_states))
         expert_points = points[::stride_for(len(points), cfg["expert_points"])]
         self.expert_distances = normalised_distances(expert_points)
         # expert_max: the imitator's distances in the expert's unit (its largest distance), not each
@@ -264,9 +287,8 @@ class GwilRewardModel:
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
-            reference = np.concatenate([gw_rewards(state_action_points(s, a, total_std(expert_states), self.action_scale,
-                                                                       self.action_weight),
-                                                   self.expert_distances, self.max_points, self.imitator_scale)[0]
+            reference = np.concatenate([gw_rewards(self.points(s, a, total_std(expert_states)), self.expert_distances,
+                                                   self.max_points, self.imitator_scale)[0]
                                         for s, a in other_episodes])
         self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
         # what the absorbing state's reward, forever after a termination, is worth on the terminating step
@@ -280,6 +302,12 @@ class GwilRewardModel:
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
+
+    def points(self, states: np.ndarray, actions: np.ndarray, state_scale: float) -> np.ndarray:
+        """One episode's (so far) points, from its first step."""
+        horizon = len(states) if self.integral_horizon == "episode" else self.horizon
+        return state_action_points(states, actions, state_scale, self.action_scale, self.action_weight,
+                                   self.integral_weight, horizon)
 
     def state_scale(self, batch: Batch) -> float:
         if self.fixed_unit is not None:
@@ -302,7 +330,7 @@ class GwilRewardModel:
             earlier = self.carry.get(env) if rows[0] == first_row[env] else None
             if earlier is not None:
                 states, actions = np.vstack([earlier[0], states]), np.vstack([earlier[1], actions])
-            points = state_action_points(states, actions, scale, self.action_scale, self.action_weight)
+            points = self.points(states, actions, scale)
             rewards, gw = gw_rewards(points, self.expert_distances, self.max_points, self.imitator_scale)
             raw[rows] = rewards[len(states) - len(rows):]
             gws.append(gw)

@@ -92,12 +92,13 @@ def _model(episode, **cfg) -> GwilRewardModel:
     return GwilRewardModel(episode.states[:-1], episode.actions, {**CFG, **cfg})
 
 
-def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos):
+@pytest.mark.parametrize("integral_weight", [0.0, 10.0])
+def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos, integral_weight):
     batch = _episodes_batch((_imitator_states(120), _random_actions(120)),
                             (_imitator_states(80), _random_actions(80)))
     out = {}
     for noise, d in demos.items():
-        model = _model(d.episodes[0], max_points=250, expert_points=250)
+        model = _model(d.episodes[0], max_points=250, expert_points=250, integral_weight=integral_weight)
         out[noise] = (model.rewards(batch), model.expert_distances)
     assert not np.allclose(demos["none"].episodes[0].states, demos["shuffle"].episodes[0].states)
     np.testing.assert_allclose(out["shuffle"][1], out["none"][1], atol=1e-12)
@@ -147,9 +148,11 @@ def test_changing_the_actions_changes_the_rewards(demos):
     assert both[:len(states)].sum() > both[len(states):].sum()
 
 
-def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos):
+@pytest.mark.parametrize("integral_weight", [0.0, 10.0])
+def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, integral_weight):
     """Two envs, rollouts of 150 steps after a warm-up one. Env 0: episode A (50 steps), E (100 +
-    120 steps: cut by the first rollout's end), F (open). Env 1: G, 400 steps over three rollouts."""
+    120 steps: cut by the first rollout's end), F (open). Env 1: G, 400 steps over three rollouts.
+    With the integral block, the carried steps are what its running sum starts from."""
     reference, expert = demos["none"].episodes
     rng = np.random.default_rng(3)
     s = expert.states[:-1] + rng.normal(scale=0.05, size=expert.states[:-1].shape)
@@ -166,7 +169,7 @@ def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_p
         batch["env_ids"][:] = 99
         return copy.deepcopy(model).rewards(batch)
 
-    model = _model(reference)
+    model = _model(reference, integral_weight=integral_weight)
     warm_up = _rollout([(s[k:k + 60], a[k:k + 60], np.arange(60) % 30 == 29) for k in (0, 600)])
     model.rewards(warm_up)
     model.update(warm_up, 0.0)  # now the state scale and the standardiser come from earlier rollouts
@@ -300,3 +303,46 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
         assert expert_sum > 300 and expert_sum > 10 * half_sum and expert_sum > 1000 * standing_sum, paid["expert"]
     assert paid["expert"][1] == pytest.approx(paid["expert"][0])  # a fixed unit: standing changes nothing
     assert all(half_sum > 10 * expert_sum for expert_sum, half_sum, _ in paid["first_rollout"]), paid["first_rollout"]
+
+
+def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
+    """GW compares distances, so a constant added to a coordinate changes nothing: the expert's
+    episode with its forward velocity (Hopper's observation 5) centred, a hop in place, earns
+    exactly the expert's reward. The running sum of the states (for the velocity, the distance
+    travelled) tells them apart: at weight 10 the expert earns >3x its centred copy, and standing
+    still nothing."""
+    from algorithms.base import env_settings
+    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
+    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
+    expert = clean.episodes[1]
+    in_place = expert.states[:-1] - np.eye(11)[5] * expert.states[:-1, 5].mean()
+    batch = _episodes_batch((expert.states[:-1], expert.actions), (in_place, expert.actions),
+                            _standing(clean.episodes[0], 0))
+    paid = {}
+    for weight in (0.0, 10.0):
+        cfg = {**env_settings("gwil.yaml", "hopper"), "integral_weight": weight}
+        model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
+        rewards = model.rewards(batch)
+        paid[weight] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
+    assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # blind to the forward speed
+    expert_sum, in_place_sum, standing_sum = paid[10.0]
+    assert expert_sum > 3 * in_place_sum and expert_sum > 1000 * standing_sum, paid
+
+
+def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_path):
+    """`python -m algorithms.gwil_probe`: a saved policy's episode is stepped in the env (its true
+    return is the env's), the demonstrations earn about the sigmoid's half per step, standing nothing."""
+    import torch
+    from algorithms.alignment_probe import probe_config
+    from algorithms.gwil_probe import scored_episodes
+    from algorithms.mlp import mlp
+    from algorithms.policy_io import from_mlp
+    torch.manual_seed(0)
+    from_mlp(mlp(11, [8], 3), torch.zeros(11), torch.ones(11), -np.ones(3, np.float32),
+             np.ones(3, np.float32)).save(tmp_path)
+    rows = dict(scored_episodes("hopper", "none", 0, [tmp_path], probe_config("hopper", "gwil", {})))
+    policy = rows.pop(f"policy {tmp_path.name}")
+    standing = rows.pop("standing (first state held)")
+    assert 0 < policy["steps"] < 1000 and policy["return"] > 0 and 0 <= policy["reward"] < policy["steps"]
+    assert len(rows) == 6 and all(0.4 * r["steps"] < r["reward"] < 0.7 * r["steps"] for r in rows.values()), rows
+    assert standing["reward"] < 1.0

@@ -1,0 +1,109 @@
+"""What GWIL's reward pays, without training: each saved policy's episode, the demonstrations'
+own and a standing one, scored by the reward model a run starts with.
+
+A run that ends in a behaviour its reward pays at least as well as the expert's own episode has
+found the reward's optimum, not a learner's failure. Per episode: its length, mean forward
+velocity (the simulator's x velocity), true return, and the sum of GWIL's rewards under the given
+settings (gwil.yaml's defaults for the env, with `--set` on top; the noise's demonstrations). The
+imitated episode is demonstration `expert_episode`; the scored demonstrations are the
+`reference_episodes` after it (the standardiser's reference: their mean step earns
+sigmoid(0) = 0.5) and the next ones.
+
+    python -m algorithms.gwil_probe --env hopper \
+        --policy results/gwil-clean-quick/runs/5cafa20152ab328e --set integral_weight=10
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from algorithms.alignment_probe import probe_config
+from algorithms.gwil import GwilRewardModel
+from algorithms.policy_io import PolicySnapshot
+from datasets import rollout
+from datasets.prepare import noisy_demonstrations
+from datasets.tasks import get_task
+
+START_SEED = 123  # every policy's episode starts from this reset
+
+
+def policy_episode(policy_dir: Path, env_name: str) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """One deterministic episode of the saved policy: states, actions, true return, mean x velocity."""
+    policy = PolicySnapshot.load(policy_dir)
+    env = get_task(env_name).make_env()
+    steps = list(rollout.steps(env, lambda obs: policy.act(obs[None])[0], [START_SEED]))
+    return (np.array([s.obs for s in steps]), np.array([s.action for s in steps]),
+            float(sum(s.reward for s in steps)), float(np.mean([s.info["x_velocity"] for s in steps])))
+
+
+def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
+                    cfg: dict) -> list[tuple[str, dict]]:
+    """(name, {steps, velocity, return, reward}) for each policy, the demonstrations and standing;
+    `seed` draws the noise, as a run's seed does."""
+    clean = noisy_demonstrations(env_name, "none", seed=seed)
+    demos = clean if noise == "none" else noisy_demonstrations(env_name, noise, seed=seed)
+    first, n_ref = cfg["expert_episode"], cfg["reference_episodes"]
+    picks = [(first + k) % len(demos.episodes) for k in range(1, 2 * n_ref + 1)]
+    imitated = demos.episodes[first]
+    model = GwilRewardModel(imitated.states[:-1], imitated.actions, cfg,
+                            [(demos.episodes[k].states[:-1], demos.episodes[k].actions) for k in picks[:n_ref]],
+                            gamma=cfg["ppo"]["gamma"])
+    # scored as the imitator sees them: clean states; the demonstrations' velocity from their states
+    episodes = [(f"policy {p.name}", *policy_episode(p, env_name)) for p in policies]
+    for k in picks:
+        e = clean.episodes[k]
+        episodes.append((f"demonstration {k}{' (reference)' if k in picks[:n_ref] else ''}", e.states[:-1],
+                         e.actions, float(e.rewards.sum()), float("nan")))
+    start = clean.episodes[first]
+    hold = len(start.actions)
+    episodes.append(("standing (first state held)", np.repeat(start.states[:1], hold, 0),
+                     np.repeat(start.actions[:1], hold, 0), float("nan"), 0.0))
+    out = []
+    for name, states, actions, ret, velocity in episodes:
+        n = len(actions)
+        dones = np.zeros(n, dtype=bool)
+        dones[-1] = True
+        batch = {"observations": states, "actions": actions, "dones": dones, "truncated": np.zeros(n, dtype=bool),
+                 "segment_ids": np.zeros(n, dtype=np.int64), "env_ids": np.zeros(n, dtype=np.int64)}
+        out.append((name, {"steps": n, "velocity": velocity, "return": ret,
+                           "reward": float(model.rewards(batch).sum())}))
+    return out
+
+
+def cell(value: float, fmt: str) -> str:
+    return "—" if np.isnan(value) else f"{value:{fmt}}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="hopper")
+    parser.add_argument("--noise", default="none")
+    parser.add_argument("--seed", type=int, default=0, help="the noise's draw (a run's seed)")
+    parser.add_argument("--policy", action="append", default=[], type=Path, metavar="DIR",
+                        help="a folder with policy.json and policy.pt (a run folder); repeatable")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a GWIL setting over gwil.yaml's (YAML value), repeatable")
+    args = parser.parse_args()
+    if any("=" not in item for item in args.set):
+        parser.error(f"--set takes KEY=VALUE, got {next(i for i in args.set if '=' not in i)!r}")
+    overrides = {k: yaml.safe_load(v) for k, v in (s.split("=", 1) for s in args.set)}
+    try:
+        cfg = probe_config(args.env, "gwil", overrides)
+    except ValueError as e:
+        parser.error(str(e))
+    missing = [str(p) for p in args.policy if not (p / "policy.json").is_file() or not (p / "policy.pt").is_file()]
+    if missing:
+        parser.error(f"--policy {missing[0]}: no policy.json and policy.pt there (pass a run folder, DIR/runs/<run_id>)")
+    print(f"GWIL's rewards on {args.env}/{args.noise} (noise seed {args.seed}), gwil.yaml's settings"
+          f"{''.join(' ' + s for s in args.set)}")
+    print(f"{'episode':<36} {'steps':>6} {'x vel':>7} {'return':>8} {'GWIL reward':>12}")
+    for name, row in scored_episodes(args.env, args.noise, args.seed, args.policy, cfg):
+        print(f"{name:<36} {row['steps']:>6} {cell(row['velocity'], '.2f'):>7} {cell(row['return'], '.1f'):>8} "
+              f"{row['reward']:>12.1f}")
+
+
+if __name__ == "__main__":
+    main()
