@@ -170,7 +170,7 @@ def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: fl
                         integral_weight: float = 0.0, horizon: int = 1) -> np.ndarray:
     """(s / state_scale, action_weight * a / action_scale) per step; states only at weight 0; with
     `integral_weight`, a third block: the episode's running sum of states so far divided by
-    `horizon` (the expert trajectory's length) in the same unit ("Integral" in the docstring)."""
+    `horizon` steps, in the same unit ("Integral" in the docstring)."""
     blocks = [states / (state_scale or 1.0)]
     if action_weight:
         blocks.append(action_weight * actions / (action_scale or 1.0))

@@ -148,8 +148,8 @@ def test_changing_the_actions_changes_the_rewards(demos):
     assert both[:len(states)].sum() > both[len(states):].sum()
 
 
-@pytest.mark.parametrize("integral_weight", [0.0, 10.0])
-def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, integral_weight):
+@pytest.mark.parametrize("integral", [(0.0, "expert"), (10.0, "expert"), (10.0, "episode")])
+def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, integral):
     """Two envs, rollouts of 150 steps after a warm-up one. Env 0: episode A (50 steps), E (100 +
     120 steps: cut by the first rollout's end), F (open). Env 1: G, 400 steps over three rollouts.
     With the integral block, the carried steps are what its running sum starts from."""
@@ -169,7 +169,7 @@ def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_p
         batch["env_ids"][:] = 99
         return copy.deepcopy(model).rewards(batch)
 
-    model = _model(reference, integral_weight=integral_weight)
+    model = _model(reference, integral_weight=integral[0], integral_horizon=integral[1])
     warm_up = _rollout([(s[k:k + 60], a[k:k + 60], np.arange(60) % 30 == 29) for k in (0, 600)])
     model.rewards(warm_up)
     model.update(warm_up, 0.0)  # now the state scale and the standardiser come from earlier rollouts
