@@ -6,8 +6,8 @@ found the reward's optimum, not a learner's failure. Per episode: its length, me
 velocity (the simulator's x velocity), true return, and the sum of GWIL's rewards under the given
 settings (gwil.yaml's defaults for the env, with `--set` on top; the noise's demonstrations). The
 imitated episode is demonstration `expert_episode`; the scored demonstrations are the
-`reference_episodes` after it (the standardiser's reference: their mean step earns
-sigmoid(0) = 0.5) and the next ones.
+`reference_episodes` after it (the standardiser's reference: their mean z is 0, so their steps
+earn about sigmoid(0) = 0.5 each) and as many again after those.
 
     python -m algorithms.gwil_probe --env hopper \
         --policy results/gwil-clean-quick/runs/5cafa20152ab328e --set integral_weight=10
@@ -51,7 +51,7 @@ def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
     model = GwilRewardModel(imitated.states[:-1], imitated.actions, cfg,
                             [(demos.episodes[k].states[:-1], demos.episodes[k].actions) for k in picks[:n_ref]],
                             gamma=cfg["ppo"]["gamma"])
-    # scored as the imitator sees them: clean states; the demonstrations' velocity from their states
+    # scored as the imitator sees them, in clean states; a demonstration's velocity is not recorded (—)
     episodes = [(f"policy {p.name}", *policy_episode(p, env_name)) for p in policies]
     for k in picks:
         e = clean.episodes[k]

@@ -330,8 +330,9 @@ def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
 
 
 def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_path):
-    """`python -m algorithms.gwil_probe`: a saved policy's episode is stepped in the env (its true
-    return is the env's), the demonstrations earn about the sigmoid's half per step, standing nothing."""
+    """`python -m algorithms.gwil_probe`: a saved policy's episode is stepped in the env (an untrained
+    policy falls before 1,000 steps), the six demonstrations earn about the sigmoid's half per
+    step, standing nothing."""
     import torch
     from algorithms.alignment_probe import probe_config
     from algorithms.gwil_probe import scored_episodes
