@@ -260,6 +260,10 @@ class GwilSettings:
     # what the running sum is divided by: the expert trajectory's length (a short episode's sum
     # stays short) or the episode's own so far (its sum ends at its mean state, as the expert's)
     integral_horizon: Literal["expert", "episode"] = "expert"
+    # which demonstrations standardise (`reward_reference: demonstrations`): the next ones after the
+    # imitated one, or the `reference_episodes` of all with the smallest GW distance to it (under
+    # combined noise the next ones may carry another operator; docs/tuning.md, GWIL)
+    reference_choice: Literal["next", "nearest"] = "next"
 
 
 class GwilRewardModel:
@@ -287,9 +291,11 @@ class GwilRewardModel:
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
-            reference = np.concatenate([gw_rewards(self.points(s, a, total_std(expert_states)), self.expert_distances,
-                                                   self.max_points, self.imitator_scale)[0]
-                                        for s, a in other_episodes])
+            scored = [gw_rewards(self.points(s, a, total_std(expert_states)), self.expert_distances,
+                                 self.max_points, self.imitator_scale) for s, a in other_episodes]
+            if cfg.get("reference_choice", "next") == "nearest":  # the candidates nearest the imitated one
+                scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:cfg["reference_episodes"]]
+            reference = np.concatenate([rewards for rewards, _ in scored])
         self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
         # what the absorbing state's reward, forever after a termination, is worth on the terminating step
         absorbing = cfg.get("absorbing_reward")
@@ -369,9 +375,12 @@ def expert_trajectory(ctx: RunContext) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reference_episodes(ctx: RunContext) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The next `reference_episodes` demonstrations after the imitated one (states, actions)."""
+    """The next `reference_episodes` demonstrations after the imitated one (states, actions), or,
+    with `reference_choice: nearest`, every other one (the model keeps the nearest)."""
     first, episodes = ctx.config["expert_episode"], ctx.demos.episodes
-    picked = [episodes[(first + k) % len(episodes)] for k in range(1, 1 + ctx.config.get("reference_episodes", 0))]
+    count = len(episodes) - 1 if ctx.config.get("reference_choice", "next") == "nearest" else \
+        ctx.config.get("reference_episodes", 0)
+    picked = [episodes[(first + k) % len(episodes)] for k in range(1, 1 + count)]
     return [(e.states[:-1], e.actions) for e in picked if e is not episodes[first]]
 
 

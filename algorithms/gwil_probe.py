@@ -7,7 +7,8 @@ velocity (the simulator's x velocity), true return, and the sum of GWIL's reward
 settings (gwil.yaml's defaults for the env, with `--set` on top; the noise's demonstrations). The
 imitated episode is demonstration `expert_episode`; the scored demonstrations are the
 `reference_episodes` after it (the standardiser's reference: their mean z is 0, so their steps
-earn about sigmoid(0) = 0.5 each) and as many again after those.
+earn about sigmoid(0) = 0.5 each; with `reference_choice: nearest` the reference is instead the
+nearest of all the others) and as many again after those.
 
     python -m algorithms.gwil_probe --env hopper \
         --policy results/gwil-clean-quick/runs/5cafa20152ab328e --set integral_weight=10
@@ -47,15 +48,17 @@ def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
     demos = clean if noise == "none" else noisy_demonstrations(env_name, noise, seed=seed)
     first, n_ref = cfg["expert_episode"], cfg["reference_episodes"]
     picks = [(first + k) % len(demos.episodes) for k in range(1, 2 * n_ref + 1)]
-    imitated = demos.episodes[first]
+    imitated, nearest = demos.episodes[first], cfg.get("reference_choice", "next") == "nearest"
+    candidates = [k for k in range(len(demos.episodes)) if k != first] if nearest else picks[:n_ref]
     model = GwilRewardModel(imitated.states[:-1], imitated.actions, cfg,
-                            [(demos.episodes[k].states[:-1], demos.episodes[k].actions) for k in picks[:n_ref]],
+                            [(demos.episodes[k].states[:-1], demos.episodes[k].actions) for k in candidates],
                             gamma=cfg["ppo"]["gamma"])
     # scored as the imitator sees them, in clean states; a demonstration's velocity is not recorded (—)
     episodes = [(f"policy {p.name}", *policy_episode(p, env_name)) for p in policies]
     for k in picks:
         e = clean.episodes[k]
-        episodes.append((f"demonstration {k}{' (reference)' if k in picks[:n_ref] else ''}", e.states[:-1],
+        reference = k in picks[:n_ref] and not nearest
+        episodes.append((f"demonstration {k}{' (reference)' if reference else ''}", e.states[:-1],
                          e.actions, float(e.rewards.sum()), float("nan")))
     start = clean.episodes[first]
     hold = len(start.actions)

@@ -347,3 +347,20 @@ def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_pat
     assert 0 < policy["steps"] < 1000 and policy["return"] > 0 and 0 <= policy["reward"] < policy["steps"]
     assert len(rows) == 6 and all(0.4 * r["steps"] < r["reward"] < 0.7 * r["steps"] for r in rows.values()), rows
     assert standing["reward"] < 1.0
+
+
+def test_under_combined_noise_the_nearest_demonstrations_standardise_as_clean_ones_do():
+    """Under combined noise the demonstrations after the imitated one may carry other operators,
+    and their raw rewards against it spread ~95x as wide as clean ones (seed 0), which flattens the
+    reward; the nearest demonstrations by GW distance spread as the clean ones do."""
+    from algorithms.alignment_probe import probe_config
+    spread = {}
+    for noise, choice in (("none", "next"), ("combined", "next"), ("combined", "nearest")):
+        episodes = noisy_demonstrations("hopper", noise, seed=0).episodes
+        candidates = episodes[1:4] if choice == "next" else episodes[1:]
+        model = GwilRewardModel(episodes[0].states[:-1], episodes[0].actions,
+                                probe_config("hopper", "gwil", {"reference_choice": choice}),
+                                [(e.states[:-1], e.actions) for e in candidates], gamma=0.99)
+        spread[noise, choice] = model.standardiser.reference.std()
+    clean = spread["none", "next"]
+    assert spread["combined", "next"] > 20 * clean and 0.5 * clean < spread["combined", "nearest"] < 2 * clean, spread
