@@ -59,8 +59,9 @@ Standardised reward: r_i = sigmoid((g_i - m) / s), with m, s the mean and std of
 of the demonstrations after the imitated one, coupled against it (`reward_reference:
 demonstrations`, the default: the zero point is an expert step, so surviving as the imitator's
 own average earns nothing; `reference_choice: nearest` takes the ones nearest it by GW distance
-instead (under combined noise their raw rewards spread as clean ones do; the next ones 6-95x wider), or of the last `reward_buffer` steps of earlier rollouts
-(`imitator`, the original's; the first rollout: its own). Why standardise at all: raw
+instead: under combined noise their raw rewards spread as clean ones do, the next ones' 6-95x
+wider), or of the last `reward_buffer` steps of earlier rollouts (`imitator`, the original's;
+the first rollout: its own). Why standardise at all: raw
 rewards are small numbers close together (on Hopper an expert episode's mean is about -0.02, one
 standing still -0.07 to -0.08, steps within an episode spread by 0.01-0.03), so a constant that
 keeps them positive (the former 1 + g) is a survival bonus that drowns them: an expert episode

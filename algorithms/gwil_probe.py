@@ -99,7 +99,8 @@ def main() -> None:
         parser.error(str(e))
     missing = [str(p) for p in args.policy if not (p / "policy.json").is_file() or not (p / "policy.pt").is_file()]
     if missing:
-        parser.error(f"--policy {missing[0]}: no policy.json and policy.pt there (pass a run folder, DIR/runs/<run_id>)")
+        parser.error(f"--policy {missing[0]}: no policy.json and policy.pt there "
+                     "(pass a run folder, DIR/runs/<run_id>)")
     print(f"GWIL's rewards on {args.env}/{args.noise} (noise seed {args.seed}), gwil.yaml's settings"
           f"{''.join(' ' + s for s in args.set)}")
     print(f"{'episode':<36} {'steps':>6} {'x vel':>7} {'return':>8} {'GWIL reward':>12}")

@@ -238,7 +238,8 @@ def test_an_absorbing_reward_is_paid_on_terminating_steps_only(demos):
     """DAC's absorbing state for a sign-neutral reward: a termination is paid the absorbing state's
     z for the rest of the discounted horizon, gamma / (1 - gamma) * z; a time-limit end is not."""
     expert = demos["none"].episodes[0]
-    batch = _episodes_batch((_imitator_states(60), _random_actions(60)), (_imitator_states(40), _random_actions(40, seed=3)))
+    batch = _episodes_batch((_imitator_states(60), _random_actions(60)),
+                            (_imitator_states(40), _random_actions(40, seed=3)))
     batch["truncated"] = np.zeros(100, dtype=bool)
     batch["truncated"][99] = True  # the second episode hits the time limit, the first falls
     plain = _model(expert, reward_map="identity").rewards(batch)
