@@ -282,7 +282,8 @@ class GwilRewardModel:
         self.action_scale = total_std(expert_actions)
         self.integral_weight, self.horizon = cfg.get("integral_weight", 0.0), len(expert_states)
         self.integral_horizon = cfg.get("integral_horizon", "expert")
-        points = self.points(expert_states, expert_actions, total_std(expert_states))
+        expert_unit = total_std(expert_states)
+        points = self.points(expert_states, expert_actions, expert_unit)
         expert_points = points[::stride_for(len(points), cfg["expert_points"])]
         self.expert_distances = normalised_distances(expert_points)
         # expert_max: the imitator's distances in the expert's unit (its largest distance), not each
@@ -293,8 +294,8 @@ class GwilRewardModel:
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
-            scored = [gw_rewards(self.points(s, a, total_std(expert_states)), self.expert_distances,
-                                 self.max_points, self.imitator_scale) for s, a in other_episodes]
+            scored = [gw_rewards(self.points(s, a, expert_unit), self.expert_distances, self.max_points,
+                                 self.imitator_scale) for s, a in other_episodes]
             if cfg.get("reference_choice", "next") == "nearest":  # the candidates nearest the imitated one
                 scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:cfg["reference_episodes"]]
             reference = np.concatenate([rewards for rewards, _ in scored])
@@ -306,7 +307,7 @@ class GwilRewardModel:
         self.after_termination = (None if absorbing is None
                                   else gamma / (1 - gamma) * float(self.standardiser.map(np.float64(absorbing))))
         self.unit = cfg.get("imitator_unit", "running")
-        self.fixed_unit = total_std(expert_states) if self.unit == "expert" else None
+        self.fixed_unit = expert_unit if self.unit == "expert" else None
         self.state_stats: RunningMeanStd | None = None
         self.carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # env id -> (states, actions) so far
         self._pending: dict = {}
@@ -376,14 +377,19 @@ def expert_trajectory(ctx: RunContext) -> tuple[np.ndarray, np.ndarray]:
     return episode.states[:-1], episode.actions
 
 
+def reference_indices(n_episodes: int, cfg: dict) -> list[int]:
+    """Which of `n_episodes` demonstrations the model is given to standardise by: the next
+    `reference_episodes` after the imitated one, or, with `reference_choice: nearest`, every other
+    one (the model keeps the nearest)."""
+    first = cfg["expert_episode"] % n_episodes
+    count = n_episodes - 1 if cfg.get("reference_choice", "next") == "nearest" else cfg.get("reference_episodes", 0)
+    return [k for k in ((first + j) % n_episodes for j in range(1, 1 + count)) if k != first]
+
+
 def reference_episodes(ctx: RunContext) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The next `reference_episodes` demonstrations after the imitated one (states, actions), or,
-    with `reference_choice: nearest`, every other one (the model keeps the nearest)."""
-    first, episodes = ctx.config["expert_episode"], ctx.demos.episodes
-    count = len(episodes) - 1 if ctx.config.get("reference_choice", "next") == "nearest" else \
-        ctx.config.get("reference_episodes", 0)
-    picked = [episodes[(first + k) % len(episodes)] for k in range(1, 1 + count)]
-    return [(e.states[:-1], e.actions) for e in picked if e is not episodes[first]]
+    """The demonstrations `reference_indices` picks (states, actions)."""
+    episodes = ctx.demos.episodes
+    return [(episodes[k].states[:-1], episodes[k].actions) for k in reference_indices(len(episodes), ctx.config)]
 
 
 def reward_model(ctx: RunContext, gamma: float) -> GwilRewardModel:

@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from algorithms.alignment_probe import probe_config
-from algorithms.gwil import GwilRewardModel
+from algorithms.gwil import GwilRewardModel, reference_indices
 from algorithms.policy_io import PolicySnapshot
 from datasets import rollout
 from datasets.prepare import noisy_demonstrations
@@ -49,9 +49,9 @@ def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
     first, n_ref = cfg["expert_episode"], cfg["reference_episodes"]
     picks = [(first + k) % len(demos.episodes) for k in range(1, 2 * n_ref + 1)]
     imitated, nearest = demos.episodes[first], cfg.get("reference_choice", "next") == "nearest"
-    candidates = [k for k in range(len(demos.episodes)) if k != first] if nearest else picks[:n_ref]
     model = GwilRewardModel(imitated.states[:-1], imitated.actions, cfg,
-                            [(demos.episodes[k].states[:-1], demos.episodes[k].actions) for k in candidates],
+                            [(demos.episodes[k].states[:-1], demos.episodes[k].actions)
+                             for k in reference_indices(len(demos.episodes), cfg)],
                             gamma=cfg["ppo"]["gamma"])
     # scored as the imitator sees them, in clean states; a demonstration's velocity is not recorded (—)
     episodes = [(f"policy {p.name}", *policy_episode(p, env_name)) for p in policies]
