@@ -42,6 +42,15 @@ GW's invariances under the paper's noises (sum(A s) = A sum(s) with B = 0; zero-
 noise adds a random walk). At weight 10 the expert earns >3x its centred copy (tests); trained,
 it learns worse (docs/tuning.md, GWIL).
 
+Start anchor (`start_anchor_mass`, off by default). Both domains start from the env's reset
+states (the noisy expert's first state is a reset state through the noise), so an episode's
+first point is one both sides know. Repeated in front of each side's points with `mass` of its
+marginal (the rest uniform), it is coupled with the other side's, and every step then pays for
+how its distance from the start differs from the expert's: a hop in place, which never leaves
+the start's forward velocity, is no longer an exact copy. Distances from a point are what
+permutations keep, so shuffle invariance holds (tests). Probed on the clean-Hopper policies of
+session 16 (docs/tuning.md, GWIL).
+
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
 exactly the expert episode's GW distance (tests/test_gwil.py), and a policy that stands and sways
@@ -144,11 +153,23 @@ def normalised_distances(points: np.ndarray, scale: float | None = None) -> np.n
     return d / top if top > 0 else d
 
 
-def gw_coupling(da: np.ndarray, de: np.ndarray) -> np.ndarray:
-    """The GW coupling between two sets of points given their distance matrices, uniform marginals."""
+def gw_coupling(da: np.ndarray, de: np.ndarray, p: np.ndarray | None = None,
+                q: np.ndarray | None = None) -> np.ndarray:
+    """The GW coupling between two sets of points given their distance matrices and marginals
+    (None: uniform)."""
     import ot  # here, not at the top: POT pulls in scikit-learn (~1.7 s), which every other command would pay
-    p, q = ot.unif(len(da)), ot.unif(len(de))
+    p = ot.unif(len(da)) if p is None else p
+    q = ot.unif(len(de)) if q is None else q
     return ot.gromov.gromov_wasserstein(da, de, p, q, loss_fun="square_loss")
+
+
+def with_start_anchor(points: np.ndarray, mass: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """The points with their first (the episode's start) repeated in front as an anchor that holds
+    `mass` of the marginal, the rest uniform; unchanged with uniform marginals (None) at mass 0
+    ("Start anchor" in the docstring)."""
+    if not mass:
+        return points, None
+    return np.vstack([points[:1], points]), np.r_[mass, np.full(len(points), (1 - mass) / len(points))]
 
 
 def gw_step_costs(da: np.ndarray, de: np.ndarray, coupling: np.ndarray) -> np.ndarray:
@@ -182,15 +203,20 @@ def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: fl
 
 
 def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int,
-               scale: float | None = None) -> tuple[np.ndarray, float]:
+               scale: float | None = None, anchor_mass: float = 0.0,
+               expert_marginal: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance;
-    `scale`: what the episode's distances are divided by (None: their own maximum)."""
+    `scale`: what the episode's distances are divided by (None: their own maximum); `anchor_mass`:
+    the start anchor's share of the episode's marginal, with `expert_marginal` the expert's (its
+    distances then include its own anchor); a point's raw reward is then minus its cost per unit
+    of its mass, -c_i / p_i, which is -n c_i for uniform marginals."""
     stride = stride_for(len(points), max_points)
-    kept = points[::stride]
+    kept, marginal = with_start_anchor(points[::stride], anchor_mass)
     da = normalised_distances(kept, scale)
-    coupling = gw_coupling(da, expert_distances)
+    coupling = gw_coupling(da, expert_distances, marginal, expert_marginal)
     costs = gw_step_costs(da, expert_distances, coupling)
-    return np.repeat(-len(kept) * costs, stride)[:len(points)], float(costs.sum())
+    per_step = -len(kept) * costs if marginal is None else -(costs / marginal)[1:]
+    return np.repeat(per_step, stride)[:len(points)], float(costs.sum())
 
 
 RewardMap = Literal["sigmoid", "softplus", "identity"]
@@ -266,6 +292,9 @@ class GwilSettings:
     # imitated one, or the `reference_episodes` of all with the smallest GW distance to it (under
     # combined noise the next ones may carry another operator; docs/tuning.md, GWIL)
     reference_choice: Literal["next", "nearest"] = "next"
+    # the share of each side's marginal held by its episode's first point, repeated as an anchor
+    # (docstring, "Start anchor"); 0: uniform marginals, the original's
+    start_anchor_mass: Annotated[float, Range(0, 1, high_open=True)] = 0.0
 
 
 class GwilRewardModel:
@@ -285,7 +314,9 @@ class GwilRewardModel:
         expert_unit = total_std(expert_states)
         points = self.points(expert_states, expert_actions, expert_unit)
         expert_points = points[::stride_for(len(points), cfg["expert_points"])]
-        self.expert_distances = normalised_distances(expert_points)
+        self.anchor_mass = cfg.get("start_anchor_mass", 0.0)
+        anchored, self.expert_marginal = with_start_anchor(expert_points, self.anchor_mass)
+        self.expert_distances = normalised_distances(anchored)  # the anchor repeats a point: same maximum
         # expert_max: the imitator's distances in the expert's unit (its largest distance), not each
         # episode's own: a policy that barely moves is seen as barely moving (docstring, "Scale")
         self.imitator_scale = (float(cdist(expert_points, expert_points).max())
@@ -294,8 +325,7 @@ class GwilRewardModel:
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
-            scored = [gw_rewards(self.points(s, a, expert_unit), self.expert_distances, self.max_points,
-                                 self.imitator_scale) for s, a in other_episodes]
+            scored = [self.episode_rewards(self.points(s, a, expert_unit)) for s, a in other_episodes]
             if cfg.get("reference_choice", "next") == "nearest":  # the candidates nearest the imitated one
                 scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:cfg["reference_episodes"]]
             reference = np.concatenate([rewards for rewards, _ in scored])
@@ -317,6 +347,11 @@ class GwilRewardModel:
         horizon = len(states) if self.integral_horizon == "episode" else self.horizon
         return state_action_points(states, actions, state_scale, self.action_scale, self.action_weight,
                                    self.integral_weight, horizon)
+
+    def episode_rewards(self, points: np.ndarray) -> tuple[np.ndarray, float]:
+        """`gw_rewards` of one episode's points against the expert trajectory, with this model's settings."""
+        return gw_rewards(points, self.expert_distances, self.max_points, self.imitator_scale,
+                          self.anchor_mass, self.expert_marginal)
 
     def state_scale(self, batch: Batch) -> float:
         if self.fixed_unit is not None:
@@ -340,7 +375,7 @@ class GwilRewardModel:
             if earlier is not None:
                 states, actions = np.vstack([earlier[0], states]), np.vstack([earlier[1], actions])
             points = self.points(states, actions, scale)
-            rewards, gw = gw_rewards(points, self.expert_distances, self.max_points, self.imitator_scale)
+            rewards, gw = self.episode_rewards(points)
             raw[rows] = rewards[len(states) - len(rows):]
             gws.append(gw)
             if not batch["dones"][rows[-1]]:

@@ -10,7 +10,8 @@ import ot
 import pytest
 
 from algorithms.core.loop import segment_ids
-from algorithms.gwil import GwilRewardModel, gw_coupling, gw_rewards, gw_step_costs, normalised_distances
+from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_rewards, gw_step_costs, normalised_distances,
+                             with_start_anchor)
 from datasets.prepare import noisy_demonstrations
 
 CFG = {"max_points": 100, "expert_points": 50, "action_weight": 1.0, "reward_buffer": 20480}
@@ -92,18 +93,39 @@ def _model(episode, **cfg) -> GwilRewardModel:
     return GwilRewardModel(episode.states[:-1], episode.actions, {**CFG, **cfg})
 
 
-@pytest.mark.parametrize("integral_weight", [0.0, 10.0])
-def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos, integral_weight):
+@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0}, {"start_anchor_mass": 0.5}])
+def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos, variant):
     batch = _episodes_batch((_imitator_states(120), _random_actions(120)),
                             (_imitator_states(80), _random_actions(80)))
     out = {}
     for noise, d in demos.items():
-        model = _model(d.episodes[0], max_points=250, expert_points=250, integral_weight=integral_weight)
+        model = _model(d.episodes[0], max_points=250, expert_points=250, **variant)
         out[noise] = (model.rewards(batch), model.expert_distances)
     assert not np.allclose(demos["none"].episodes[0].states, demos["shuffle"].episodes[0].states)
     np.testing.assert_allclose(out["shuffle"][1], out["none"][1], atol=1e-12)
     np.testing.assert_allclose(out["shuffle"][0], out["none"][0], atol=1e-9)
     assert np.abs(out["normal"][0] - out["none"][0]).max() > 1e-3
+
+
+def test_the_start_anchor_holds_its_mass_is_matched_and_at_mass_0_changes_nothing():
+    """`with_start_anchor`: the first point repeated in front with `mass` of a marginal that sums to
+    1; between two copies of one geometry the two anchors are coupled with each other (all of their
+    mass) and every raw reward is 0; at mass 0 points, coupling and rewards are the original's."""
+    states = _imitator_states(60)
+    anchored, marginal = with_start_anchor(states, 0.5)
+    np.testing.assert_array_equal(anchored[0], states[0])
+    np.testing.assert_array_equal(anchored[1:], states)
+    assert marginal[0] == 0.5 and marginal.sum() == pytest.approx(1.0) and np.allclose(marginal[1:], 0.5 / 60)
+    expert = normalised_distances(anchored)
+    coupling = gw_coupling(expert, expert, marginal, marginal)
+    assert coupling[0, 0] + coupling[0, 1] == pytest.approx(0.5, abs=1e-9)  # the anchor and its twin
+    rewards, gw = gw_rewards(states, expert, max_points=250, anchor_mass=0.5, expert_marginal=marginal)
+    assert len(rewards) == 60 and gw == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(rewards, 0.0, atol=1e-9)
+    unanchored, none = with_start_anchor(states, 0.0)
+    assert unanchored is states and none is None
+    plain = normalised_distances(states[::2])
+    np.testing.assert_array_equal(gw_rewards(states, plain, 30, anchor_mass=0.0)[0], gw_rewards(states, plain, 30)[0])
 
 
 def test_coupling_under_shuffle_equals_clean(demos):
@@ -148,11 +170,13 @@ def test_changing_the_actions_changes_the_rewards(demos):
     assert both[:len(states)].sum() > both[len(states):].sum()
 
 
-@pytest.mark.parametrize("integral", [(0.0, "expert"), (10.0, "expert"), (10.0, "episode")])
-def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, integral):
+@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0}, {"integral_weight": 10.0, "integral_horizon": "episode"},
+                                     {"start_anchor_mass": 0.5}])
+def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, variant):
     """Two envs, rollouts of 150 steps after a warm-up one. Env 0: episode A (50 steps), E (100 +
     120 steps: cut by the first rollout's end), F (open). Env 1: G, 400 steps over three rollouts.
-    With the integral block, the carried steps are what its running sum starts from."""
+    With the integral block, the carried steps are what its running sum starts from; with the
+    start anchor, the carried first step is the anchor."""
     reference, expert = demos["none"].episodes
     rng = np.random.default_rng(3)
     s = expert.states[:-1] + rng.normal(scale=0.05, size=expert.states[:-1].shape)
@@ -169,7 +193,7 @@ def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_p
         batch["env_ids"][:] = 99
         return copy.deepcopy(model).rewards(batch)
 
-    model = _model(reference, integral_weight=integral[0], integral_horizon=integral[1])
+    model = _model(reference, **variant)
     warm_up = _rollout([(s[k:k + 60], a[k:k + 60], np.arange(60) % 30 == 29) for k in (0, 600)])
     model.rewards(warm_up)
     model.update(warm_up, 0.0)  # now the state scale and the standardiser come from earlier rollouts
