@@ -32,7 +32,6 @@ from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations
 from datasets.prepare import noisy_demonstrations
-from datasets.settings import check_settings, with_defaults
 
 QUICK_ROUNDS = 147  # rollouts of 2048 env steps in the `quick` preset: the lambda ramp's horizon
 
@@ -96,25 +95,9 @@ def reward_levels(model: DomainAdversarialRewardModel, data: ProbeData) -> dict[
             for name, rows in (("expert", e), ("still", still), ("random", r))}
 
 
-def probe_config(env: str, algo: str = "dida", overrides: dict | None = None) -> dict:
-    """The method's settings for `env` with `--set`'s reward-model settings on top, checked as a
-    run's are (an unknown key, a wrong type, a value out of range: ValueError), so a typo cannot
-    quietly probe the defaults."""
-    algorithm = ALGORITHMS[algo]
-    config = algorithm.config(env)
-    settable = with_defaults(algorithm.settings, config)
-    for key in overrides or {}:
-        if key not in settable or isinstance(settable[key], dict):
-            valid = ", ".join(sorted(k for k, v in settable.items() if not isinstance(v, dict)))
-            raise ValueError(f"--set {key}: no such reward-model setting of {algo}; valid: {valid}")
-    config = {**config, **(overrides or {})}
-    check_settings(algorithm.settings, config, algorithm.config_file)
-    return config
-
-
 def make_model(env: str, data: ProbeData, seed: int, algo: str = "dida", overrides: dict | None = None
                ) -> DomainAdversarialRewardModel:
-    return DomainAdversarialRewardModel(data.expert, data.anchor, probe_config(env, algo, overrides), seed)
+    return DomainAdversarialRewardModel(data.expert, data.anchor, ALGORITHMS[algo].reward_model_config(env, overrides), seed)
 
 
 def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
@@ -173,7 +156,7 @@ def main() -> None:
         parser.error(f"--set takes KEY=VALUE, got {next(i for i in args.set if '=' not in i)!r}")
     overrides = {k: yaml.safe_load(v) for k, v in (s.split("=", 1) for s in args.set)}
     try:
-        probe_config(args.env, args.algo, overrides)
+        ALGORITHMS[args.algo].reward_model_config(args.env, overrides)
     except ValueError as e:
         parser.error(str(e))
     at = tuple(int(r) for r in args.at.split(",") if int(r) <= args.rounds)

@@ -39,6 +39,21 @@ class Algorithm:
             config["ppo"] = deep_merge(env_settings("ppo.yaml", env), config.get("ppo") or {})
         return deep_merge(config, dict(self.overrides))
 
+    def reward_model_config(self, env: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+        """`config(env)` with a probe's `--set` reward-model settings (top-level, not sections) on
+        top, checked as a run's are (an unknown key, a wrong type, a value out of range:
+        ValueError), so a typo cannot quietly probe the defaults."""
+        from datasets.settings import check_settings, with_defaults
+        config = self.config(env)
+        settable = with_defaults(self.settings, config)
+        for key in overrides or {}:
+            if key not in settable or isinstance(settable[key], dict):
+                valid = ", ".join(sorted(k for k, v in settable.items() if not isinstance(v, dict)))
+                raise ValueError(f"--set {key}: no such reward-model setting of {self.name}; valid: {valid}")
+        config = {**config, **(overrides or {})}
+        check_settings(self.settings, config, self.config_file)
+        return config
+
 
 def env_settings(file: str, env: str) -> dict[str, Any]:
     """One settings file's `default:` section with its `env:` section merged on top at every depth

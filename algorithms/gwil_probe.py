@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from algorithms.alignment_probe import probe_config
+from algorithms import ALGORITHMS
 from algorithms.gwil import GwilRewardModel, reference_indices
 from algorithms.policy_io import PolicySnapshot
 from datasets import rollout
@@ -94,7 +94,7 @@ def main() -> None:
         parser.error(f"--set takes KEY=VALUE, got {next(i for i in args.set if '=' not in i)!r}")
     overrides = {k: yaml.safe_load(v) for k, v in (s.split("=", 1) for s in args.set)}
     try:
-        cfg = probe_config(args.env, "gwil", overrides)
+        cfg = ALGORITHMS["gwil"].reward_model_config(args.env, overrides)
     except ValueError as e:
         parser.error(str(e))
     missing = [str(p) for p in args.policy if not (p / "policy.json").is_file() or not (p / "policy.pt").is_file()]

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from algorithms import ALGORITHMS
-from algorithms.alignment_probe import probe_config, probe_data, run_probe
+from algorithms.alignment_probe import probe_data, run_probe
 from algorithms.core.domain import noise_accuracy
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
 from datasets.anchor import shuffle_anchor
@@ -176,10 +176,10 @@ def test_at_alpha_zero_d_p_learns_from_the_anchor_alone():
 
 def test_the_probe_refuses_a_setting_the_model_does_not_have():
     """A mistyped `--set` must not quietly probe the defaults; values are checked as a run's are."""
-    assert probe_config("hopper", "dida", {"input_scaling": "fixed"})["input_scaling"] == "fixed"
+    assert ALGORITHMS["dida"].reward_model_config("hopper", {"input_scaling": "fixed"})["input_scaling"] == "fixed"
     with pytest.raises(ValueError, match="--set input_scalng: no such reward-model setting of dida; valid: .*input_scaling"):
-        probe_config("hopper", "dida", {"input_scalng": "fixed"})
+        ALGORITHMS["dida"].reward_model_config("hopper", {"input_scalng": "fixed"})
     with pytest.raises(ValueError, match=r"dida.yaml: sar_p is 1.0; expected a number in \(0, 1\)"):
-        probe_config("hopper", "dida", {"sar_p": 1.0})
+        ALGORITHMS["dida"].reward_model_config("hopper", {"sar_p": 1.0})
     with pytest.raises(ValueError, match="no such reward-model setting of tpil"):
-        probe_config("hopper", "tpil", {"ppo": {"n_envs": 3}})
+        ALGORITHMS["tpil"].reward_model_config("hopper", {"ppo": {"n_envs": 3}})

@@ -9,6 +9,7 @@ import numpy as np
 import ot
 import pytest
 
+from algorithms import ALGORITHMS
 from algorithms.core.loop import segment_ids
 from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_rewards, gw_step_costs, normalised_distances,
                              with_start_anchor)
@@ -359,14 +360,15 @@ def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_pat
     policy falls before 1,000 steps), the six demonstrations earn about the sigmoid's half per
     step, standing nothing."""
     import torch
-    from algorithms.alignment_probe import probe_config
+
     from algorithms.gwil_probe import scored_episodes
     from algorithms.mlp import mlp
     from algorithms.policy_io import from_mlp
     torch.manual_seed(0)
     from_mlp(mlp(11, [8], 3), torch.zeros(11), torch.ones(11), -np.ones(3, np.float32),
              np.ones(3, np.float32)).save(tmp_path)
-    rows = dict(scored_episodes("hopper", "none", 0, [tmp_path], probe_config("hopper", "gwil", {})))
+    cfg = ALGORITHMS["gwil"].reward_model_config("hopper", {})
+    rows = dict(scored_episodes("hopper", "none", 0, [tmp_path], cfg))
     policy = rows.pop(f"policy {tmp_path.name}")
     standing = rows.pop("standing (first state held)")
     assert 0 < policy["steps"] < 1000 and policy["return"] > 0 and 0 <= policy["reward"] < policy["steps"]
@@ -378,13 +380,12 @@ def test_under_combined_noise_the_nearest_demonstrations_standardise_as_clean_on
     """Under combined noise the demonstrations after the imitated one may carry other operators,
     and their raw rewards against it spread ~95x as wide as clean ones (seed 0), which flattens the
     reward; the nearest demonstrations by GW distance spread as the clean ones do."""
-    from algorithms.alignment_probe import probe_config
     spread = {}
     for noise, choice in (("none", "next"), ("combined", "next"), ("combined", "nearest")):
         episodes = noisy_demonstrations("hopper", noise, seed=0).episodes
         candidates = episodes[1:4] if choice == "next" else episodes[1:]
         model = GwilRewardModel(episodes[0].states[:-1], episodes[0].actions,
-                                probe_config("hopper", "gwil", {"reference_choice": choice}),
+                                ALGORITHMS["gwil"].reward_model_config("hopper", {"reference_choice": choice}),
                                 [(e.states[:-1], e.actions) for e in candidates], gamma=0.99)
         spread[noise, choice] = model.standardiser.reference.std()
     clean = spread["none", "next"]
