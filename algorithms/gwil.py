@@ -48,8 +48,9 @@ first point is one both sides know. Repeated in front of each side's points with
 marginal (the rest uniform), it is coupled with the other side's, and every step then pays for
 how its distance from the start differs from the expert's: a hop in place, which never leaves
 the start's forward velocity, is no longer an exact copy. Distances from a point are what
-permutations keep, so shuffle invariance holds (tests). Probed on the clean-Hopper policies of
-session 16 (docs/tuning.md, GWIL).
+permutations keep, so shuffle invariance holds (tests). At mass 0.5 the in-place hop earns what
+the demonstrations earn instead of more (a step's distance from the start is mostly its joints');
+trained, two seeds of three stand (docs/tuning.md, GWIL).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
