@@ -115,12 +115,12 @@ def run_probe(env: str, noise: str, seed: int, imitator: str, rounds: int,
     trajectory, aucs, levels = [], {}, {}
     for r in range(1, rounds + 1):
         rows = rng.integers(len(pool["observations"]), size=n)
-        batch = {k: pool[k][rows] for k in ("observations", "next_observations", "actions")}
+        batch = {k: pool[k][rows] for k in ("observations", "next_observations")}
         stats = model.update(batch, progress=min(1.0, (r - 1) / horizon))
         # D_p's accuracy on imitator rows is absent on rounds without any (alpha 0)
         trajectory.append({k: stats.get(k, float("nan")) for k in (
             "p_acc", "p_acc_before_update", "alpha", "embedding_norm_ratio", "imitator_reward_mean",
-            "imitator_reward_std", "policy_disc_acc_imitator", "inverse_loss_imitator", "inverse_loss_expert")})
+            "imitator_reward_std", "policy_disc_acc_imitator")})
         if r in auc_rounds:
             aucs[r], levels[r] = ranking_auc(model, data), reward_levels(model, data)
     return {"env": env, "noise": noise, "seed": seed, "imitator": imitator, "rounds": rounds,
@@ -136,9 +136,7 @@ def summary(result: dict, at: tuple[int, ...]) -> dict:
                   "alpha": round(t["alpha"], 3),
                   "norm_ratio": round(t["embedding_norm_ratio"], 2),
                   "auc": round(result["auc"][r], 3) if r in result["auc"] else None,
-                  "reward": result["reward"].get(r),
-                  **({"inverse_loss": [round(t["inverse_loss_imitator"], 3), round(t["inverse_loss_expert"], 3)]}
-                     if t["inverse_loss_imitator"] == t["inverse_loss_imitator"] else {})}  # NaN: no head
+                  "reward": result["reward"].get(r)}
     return out
 
 

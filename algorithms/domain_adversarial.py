@@ -75,11 +75,6 @@ class DomainAdversarialSettings:
     # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
     # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
     noise_disc_minibatch_size: PositiveInt | None = None
-    # an inverse-dynamics head on D_p's input (z_t, z_{t+1}) -> a_t, one for both domains, fitted on
-    # the imitator's and the noisy expert's transitions with their (clean) actions, at this weight
-    # in G_f's loss: the dynamics are the same in both domains whoever acts, so the head aligns the
-    # domains without the expertise that D_n's labels confound with them; 0: none, the paper's
-    inverse_dynamics_weight: NonNegativeFloat = 0.0
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -125,16 +120,7 @@ class DomainAdversarialRewardModel:
         self.noise_pairs = cfg.get("noise_disc_input", "states") == "pairs"
         self.noise_disc = Discriminator(embedding_dim * (2 if self.noise_pairs else 1), cfg["disc_hidden"])
         encoder_params = [*self.encoder.parameters(), *(self.noisy_input.parameters() if self.noisy_input else [])]
-        self.inverse_weight = cfg.get("inverse_dynamics_weight", 0.0)
-        self.inverse_model = None  # built only when used: its initialisation draws from torch's generator
-        if self.inverse_weight:
-            if "actions" not in expert:
-                raise ValueError("inverse_dynamics_weight needs the expert transitions' actions")
-            self.expert_actions = as_tensor(expert["actions"])
-            self.inverse_model = mlp(2 * embedding_dim, cfg["disc_hidden"], self.expert_actions.shape[1])
-        inverse_params = [*self.inverse_model.parameters()] if self.inverse_model is not None else []
-        self.opt_main = torch.optim.Adam([*encoder_params, *self.policy_disc.parameters(), *inverse_params],
-                                         lr=cfg["learning_rate"])
+        self.opt_main = torch.optim.Adam([*encoder_params, *self.policy_disc.parameters()], lr=cfg["learning_rate"])
         self.opt_noise = torch.optim.Adam(self.noise_disc.parameters(), lr=cfg["learning_rate"])
         if cfg.get("noise_disc_minibatch_size") is not None and cfg["noise_disc_minibatch_size"] < 1:
             raise ValueError(f"noise_disc_minibatch_size must be a positive number of rows or null, "
@@ -203,8 +189,6 @@ class DomainAdversarialRewardModel:
         s_a, s_a2 = self.anchor[0][idx], self.anchor[1][idx]
         rows = self._rows(len(imitator_obs), n)
         s_i, s_i2 = imitator_obs[rows], imitator_next[rows]
-        if self.inverse_model is not None:
-            a_i, a_e = as_tensor(batch["actions"])[rows], self.expert_actions[idx]
         domains = ("imitator", "imitator", "noisy", "noisy", "noisy", "noisy")
 
         def embed_all(sel=None):
@@ -257,7 +241,6 @@ class DomainAdversarialRewardModel:
         #    too, so G_f cannot escape it by moving the domain within a round
         joint = setting(cfg, "adversarial_noise_disc") == "joint"
         imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
-        inverse_losses: list[tuple[float, float]] = []
         for sel in self._minibatches(n):
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
             h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
@@ -274,17 +257,10 @@ class DomainAdversarialRewardModel:
             z_all, labels_mb = noise_batch(z_i, z_i2, z_e, z_e2, z_a, z_a2)
             adversarial_noise_loss = F.binary_cross_entropy_with_logits(
                 adversary(reverse_gradient(z_all, lam)), labels_mb)
-            inverse_loss = 0.0
-            if self.inverse_model is not None:  # the actions from each domain's pairs, one head
-                pick = (lambda a: a) if sel is None else (lambda a: a[sel])
-                loss_i = F.mse_loss(self.inverse_model(h_i), pick(a_i))
-                loss_e = F.mse_loss(self.inverse_model(h_e), pick(a_e))
-                inverse_loss = self.inverse_weight * (loss_i + loss_e)
-                inverse_losses.append((loss_i.item(), loss_e.item()))
             self.opt_main.zero_grad()
             if joint:
                 self.opt_noise.zero_grad()
-            (policy_loss + penalty + adversarial_noise_loss + inverse_loss).backward()
+            (policy_loss + penalty + adversarial_noise_loss).backward()
             self.opt_main.step()
             self.policy_steps += 1
             if joint:  # D_n's own gradient of L_n (the reversal acts on G_f only)
@@ -308,8 +284,6 @@ class DomainAdversarialRewardModel:
         # reported only for the rows the round had (alpha N rounds to 0 below alpha = 1 / 2N)
         split = {**({"policy_disc_acc_imitator": imitator_hits / imitator_rows} if imitator_rows else {}),
                  **({"policy_disc_acc_anchor": anchor_hits / anchor_rows} if anchor_rows else {})}
-        if inverse_losses:  # the inverse-dynamics head's error on each domain, this round's mean
-            split["inverse_loss_imitator"], split["inverse_loss_expert"] = np.mean(inverse_losses, axis=0).tolist()
         return {**split, "p_acc": p_acc, "alpha": alpha, "lambda": lam, "noise_disc_loss": noise_loss.item(),
                 "p_acc_before_update": p_acc_before, "p_acc_after_update": p_acc_after,
                 "noise_disc_updated": float(updated),
