@@ -35,7 +35,8 @@ Integral (`integral_weight`, off by default). GW compares distances, so it canno
 added to a coordinate: the expert's episode with its forward velocity centred (a hop in place)
 earns exactly the expert's reward, and on clean Hopper the in-place hop a trained seed found is
 paid more than every demonstration (666 against 517-568 per 1,000 steps; the forward hops of the
-other seeds 260-284: `python -m algorithms.gwil_probe`). A third block, the episode's running
+other seeds 260-284 on the AMD EPYC VM, 322-581 on the Intel Xeon VM, whose float differences
+step a slightly different episode: `python -m algorithms.gwil_probe`). A third block, the episode's running
 sum of states so far over `integral_horizon` steps (the expert trajectory's length, or the
 episode's own), sees it: for a velocity coordinate the sum is the distance travelled. It keeps
 GW's invariances under the paper's noises (sum(A s) = A sum(s) with B = 0; zero-mean Gaussian
