@@ -89,9 +89,21 @@ def staging_folder(spec: RunSpec, out_dir: Path) -> Path:
 
 
 def run_config(spec: RunSpec) -> dict[str, Any]:
-    """config.json: the resolved spec and what produced the run."""
+    """config.json: the resolved spec and what produced the run, the machine included: the same
+    spec on another CPU model gives another run (float differences grow over a run), so a cell
+    pooling runs from two CPUs pools samples of two machines (`run_machine`)."""
+    from benchmark.machine import machine
     return {"run_id": spec.run_id, "spec": asdict(spec), "git_commit": git_commit(),
-            "versions": package_versions()}
+            "versions": package_versions(), "machine": machine()}
+
+
+def run_machine(run_dir: Path) -> str:
+    """The machine that made a run, from its config.json; empty for runs made before it was
+    recorded (session 18) or with an unreadable config."""
+    try:
+        return str(json.loads((run_dir / CONFIG).read_text()).get("machine", ""))
+    except (OSError, json.JSONDecodeError, AttributeError):
+        return ""
 
 
 def base_result(spec: RunSpec) -> dict[str, Any]:

@@ -121,6 +121,23 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
     assert "Cells refused" not in (mixed / "report" / "table1.md").read_text()
 
 
+def test_the_report_names_the_machines_that_made_its_runs(tmp_path):
+    """The same spec on another CPU gives another run, so the report says which machines made its
+    runs (from config.json; runs from before it was recorded counted apart) and which cells pool
+    runs of more than one."""
+    store = tmp_path / "machines"
+    shutil.copytree(FIXTURE, store)
+    runs = pd.read_csv(store / "runs.csv")
+    for seed, cpu in ((0, "CPU A"), (1, "CPU B")):
+        run_id = runs[(runs.algo == "gail") & (runs.noise == "shuffle") & (runs.seed == seed)].run_id.item()
+        path = store / "runs" / run_id / "config.json"
+        path.write_text(json.dumps({**json.loads(path.read_text()), "machine": cpu}))
+    run_bench("report", "--in", str(store), "--no-state-tsne", check=True)
+    readme = (store / "report" / "README.md").read_text()
+    assert "Runs made on: not recorded (made before config.json named the machine) (30); CPU A (1); CPU B (1). " \
+           "Cells with runs from more than one machine: gail hopper/shuffle" in readme, readme
+
+
 def test_missing_data_is_skipped_with_a_note(tmp_path):
     only_bc = tmp_path / "bc"
     shutil.copytree(FIXTURE, only_bc)

@@ -90,6 +90,19 @@ def costs_markdown(runs) -> str:
     return "\n".join(lines) + "\n"
 
 
+def made_on(runs: pd.DataFrame) -> str:
+    """Which machines made the runs, with counts, and the cells whose runs come from more than one
+    recorded machine: the same spec on another CPU gives another run, so such a cell pools samples
+    of two machines."""
+    counts = runs.machine.replace("", "not recorded (made before config.json named the machine)").value_counts()
+    ordered = sorted(counts.items(), key=lambda name_n: (-name_n[1], name_n[0]))  # most runs first, then by name
+    line = "Runs made on: " + "; ".join(f"{name} ({n})" for name, n in ordered)
+    recorded = runs[runs.machine != ""]
+    mixed = recorded.groupby(["algo", "env", "noise"]).machine.nunique()
+    mixed = [f"{algo} {env}/{noise}" for (algo, env, noise), n in mixed.items() if n > 1]
+    return line + (f". Cells with runs from more than one machine: {', '.join(mixed)}" if mixed else "")
+
+
 def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str]]:
     results: Results = load_results(folders)
     written: list[Path] = []
@@ -121,7 +134,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
             notes.append(note)
     sources = ", ".join(_shown(f) for f in folders)
     machine = (f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
-               f"{len(results.failed)} failed")
+               f"{len(results.failed)} failed. {made_on(results.runs)}")
     readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.", "",
               *[f"- {p.relative_to(out)}" for p in written], "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
     write_text(out / "README.md", "\n".join(readme) + "\n")

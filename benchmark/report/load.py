@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from algorithms.context import SNAPSHOT_DIR
-from benchmark.store import METRICS, RUNS_CSV, run_dir, run_identity
+from benchmark.store import METRICS, RUNS_CSV, run_dir, run_identity, run_machine
 from datasets.errors import UserError
 
 
@@ -92,6 +92,7 @@ def load_results(folders: list[Path]) -> Results:
     identity = pd.DataFrame([run_identity(run_dir(f, r)) for f, r in zip(runs.folder, runs.run_id)],
                             index=runs.index, columns=["label", "config_id"])
     runs[["label", "config_id"]] = identity  # from config.json: runs.csv files older than the columns lack them
+    runs["machine"] = [run_machine(run_dir(f, r)) for f, r in zip(runs.folder, runs.run_id)]
     runs["method"] = runs.algo
     runs["algo"] = column_names(runs)
     runs.loc[(runs.status == "ok") & ~np.isfinite(runs.return_mean), "status"] = "failed"  # never ok
