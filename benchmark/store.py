@@ -98,8 +98,8 @@ def run_config(spec: RunSpec) -> dict[str, Any]:
 
 
 def run_machine(run_dir: Path) -> str:
-    """The machine that made a run, from its config.json; empty for runs made before it was
-    recorded (session 18) or with an unreadable config."""
+    """The machine that made a run, from its config.json; empty for runs made before config.json
+    recorded it, or with an unreadable config."""
     try:
         return str(json.loads((run_dir / CONFIG).read_text()).get("machine", ""))
     except (OSError, json.JSONDecodeError, AttributeError):

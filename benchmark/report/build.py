@@ -133,7 +133,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         if note:
             notes.append(note)
     sources = ", ".join(_shown(f) for f in folders)
-    machine = (f"Machine: {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
+    machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
     readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.", "",
               *[f"- {p.relative_to(out)}" for p in written], "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
