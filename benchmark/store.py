@@ -90,8 +90,8 @@ def staging_folder(spec: RunSpec, out_dir: Path) -> Path:
 
 def run_config(spec: RunSpec) -> dict[str, Any]:
     """config.json: the resolved spec and what produced the run, the machine included: the same
-    spec on another CPU model gives another run (float differences grow over a run), so a cell
-    pooling runs from two CPUs pools samples of two machines (`run_machine`)."""
+    spec on another CPU model can give another run (GWIL's and BC's do: a float difference grows
+    over a run), so a cell pooling runs from two CPUs may pool samples of two machines."""
     from benchmark.machine import machine
     return {"run_id": spec.run_id, "spec": asdict(spec), "git_commit": git_commit(),
             "versions": package_versions(), "machine": machine()}

@@ -92,8 +92,8 @@ def costs_markdown(runs) -> str:
 
 def made_on(runs: pd.DataFrame) -> str:
     """Which machines made the runs, with counts, and the cells whose runs come from more than one
-    recorded machine: the same spec on another CPU gives another run, so such a cell pools samples
-    of two machines."""
+    recorded machine: the same spec on another CPU can give another run, so such a cell may pool
+    samples of two machines."""
     counts = runs.machine.replace("", "not recorded (made before config.json named the machine)").value_counts()
     ordered = sorted(counts.items(), key=lambda name_n: (-name_n[1], name_n[0]))  # most runs first, then by name
     line = "Runs made on: " + "; ".join(f"{name} ({n})" for name, n in ordered)
