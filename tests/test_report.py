@@ -122,7 +122,7 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
 
 
 def test_the_report_names_the_machines_that_made_its_runs(tmp_path):
-    """The same spec on another CPU gives another run, so the report says which machines made its
+    """The same spec on another CPU can give another run, so the report says which machines made its
     runs (from config.json; runs from before it was recorded counted apart) and which cells pool
     runs of more than one."""
     store = tmp_path / "machines"

@@ -58,7 +58,7 @@ def test_sweep_store_and_resume(tiny_root, tmp_path):
         folder = out / "runs" / run_id
         config = json.loads((folder / "config.json").read_text())
         assert config["run_id"] == run_id and "torch" in config["versions"] and config["git_commit"]
-        assert config["machine"] == machine()  # the CPU model that made it: another gives another run
+        assert config["machine"] == machine()  # the CPU model that made it: another can give another run
         metrics = pd.read_csv(folder / "metrics.csv")
         assert list(metrics.updates) == [200] and "bc_loss" in metrics
         result = json.loads((folder / "result.json").read_text())
