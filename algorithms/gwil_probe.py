@@ -12,17 +12,24 @@ nearest of all the others) and as many again after those.
 
     python -m algorithms.gwil_probe --env hopper \
         --policy results/gwil-clean-quick/runs/5cafa20152ab328e --set integral_weight=10
+
+`--fingerprint` prints instead a digest of each stage of the reward on fixed inputs (a
+demonstration's points against the imitated one's: distances, coupling, step costs, the
+standardised rewards): the same spec gave other GWIL runs on two CPU models while DIDA's were
+identical, and comparing these lines between machines says at which stage the numbers part.
 """
 from __future__ import annotations
 
 import argparse
+import hashlib
 from pathlib import Path
 
 import numpy as np
 import yaml
 
 from algorithms import ALGORITHMS
-from algorithms.gwil import GwilRewardModel, reference_indices
+from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_step_costs, normalised_distances, reference_indices,
+                             stride_for, with_start_anchor)
 from algorithms.policy_io import PolicySnapshot
 from datasets import rollout
 from datasets.prepare import noisy_demonstrations
@@ -76,6 +83,36 @@ def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
     return out
 
 
+def digest(array: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()[:12]
+
+
+def fingerprint(env_name: str, noise: str, seed: int, cfg: dict) -> dict[str, str]:
+    """Digests of the reward's stages for the first demonstration after the reference ones, scored
+    against the imitated one with the model's settings: bit-for-bit equal on two machines when
+    their arithmetic agrees, so the first differing line is where a run's numbers start to part."""
+    demos = noisy_demonstrations(env_name, noise, seed=seed).episodes
+    references = reference_indices(len(demos), cfg)
+    imitated = demos[cfg["expert_episode"] % len(demos)]
+    model = GwilRewardModel(imitated.states[:-1], imitated.actions, cfg,
+                            [(demos[k].states[:-1], demos[k].actions) for k in references], gamma=cfg["ppo"]["gamma"])
+    scored = demos[(max(references) + 1) % len(demos)]
+    states, actions = scored.states[:-1], scored.actions
+    points = model.points(states, actions, model.state_scale({"observations": states}))
+    kept, marginal = with_start_anchor(points[::stride_for(len(points), model.max_points)], model.anchor_mass)
+    distances = normalised_distances(kept, model.imitator_scale)
+    coupling = gw_coupling(distances, model.expert_distances, marginal, model.expert_marginal)
+    costs = gw_step_costs(distances, model.expert_distances, coupling)
+    n = len(actions)
+    batch = {"observations": states, "actions": actions, "dones": np.arange(n) == n - 1,
+             "truncated": np.zeros(n, dtype=bool), "segment_ids": np.zeros(n, dtype=np.int64),
+             "env_ids": np.zeros(n, dtype=np.int64)}
+    return {"expert distances": digest(model.expert_distances), "episode distances": digest(distances),
+            "coupling": digest(coupling), "step costs": digest(costs),
+            "raw rewards": digest(model.episode_rewards(points)[0]),
+            "reference": digest(model.standardiser.reference), "rewards": digest(model.rewards(batch))}
+
+
 def cell(value: float, fmt: str) -> str:
     return "—" if np.isnan(value) else f"{value:{fmt}}"
 
@@ -89,6 +126,8 @@ def main() -> None:
                         help="a folder with policy.json and policy.pt (a run folder); repeatable")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="a GWIL setting over gwil.yaml's (YAML value), repeatable")
+    parser.add_argument("--fingerprint", action="store_true",
+                        help="print a digest of each stage of the reward on fixed inputs (to compare machines)")
     args = parser.parse_args()
     if any("=" not in item for item in args.set):
         parser.error(f"--set takes KEY=VALUE, got {next(i for i in args.set if '=' not in i)!r}")
@@ -97,6 +136,11 @@ def main() -> None:
         cfg = ALGORITHMS["gwil"].reward_model_config(args.env, overrides)
     except ValueError as e:
         parser.error(str(e))
+    if args.fingerprint:
+        print(f"GWIL reward stages on {args.env}/{args.noise} (noise seed {args.seed}), sha256 prefixes")
+        for stage, value in fingerprint(args.env, args.noise, args.seed, cfg).items():
+            print(f"{stage:<20} {value}")
+        return
     missing = [str(p) for p in args.policy if not (p / "policy.json").is_file() or not (p / "policy.pt").is_file()]
     if missing:
         parser.error(f"--policy {missing[0]}: no policy.json and policy.pt there "

@@ -171,7 +171,8 @@ def test_changing_the_actions_changes_the_rewards(demos):
     assert both[:len(states)].sum() > both[len(states):].sum()
 
 
-@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0}, {"integral_weight": 10.0, "integral_horizon": "episode"},
+@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0},
+                                     {"integral_weight": 10.0, "integral_horizon": "episode"},
                                      {"start_anchor_mass": 0.5}])
 def test_an_episode_split_across_rollouts_gets_its_whole_rewards_for_the_later_piece(demos, variant):
     """Two envs, rollouts of 150 steps after a warm-up one. Env 0: episode A (50 steps), E (100 +
@@ -390,3 +391,17 @@ def test_under_combined_noise_the_nearest_demonstrations_standardise_as_clean_on
         spread[noise, choice] = model.standardiser.reference.std()
     clean = spread["none", "next"]
     assert spread["combined", "next"] > 20 * clean and 0.5 * clean < spread["combined", "nearest"] < 2 * clean, spread
+
+
+def test_the_fingerprint_digests_each_stage_and_moves_only_where_a_setting_acts():
+    """`gwil_probe --fingerprint`, to compare machines stage by stage: a pure function of the spec,
+    and a setting that acts only after the coupling (the reward map) changes only the last line."""
+    from algorithms.gwil_probe import fingerprint
+    cfg = ALGORITHMS["gwil"].reward_model_config("hopper", {})
+    first = fingerprint("hopper", "none", 0, cfg)
+    assert list(first) == ["expert distances", "episode distances", "coupling", "step costs", "raw rewards",
+                           "reference", "rewards"]
+    assert fingerprint("hopper", "none", 0, cfg) == first and all(len(v) == 12 for v in first.values())
+    identity = ALGORITHMS["gwil"].reward_model_config("hopper", {"reward_map": "identity"})
+    mapped = fingerprint("hopper", "none", 0, identity)
+    assert {k for k in first if mapped[k] != first[k]} == {"rewards"}
