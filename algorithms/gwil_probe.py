@@ -110,7 +110,8 @@ def fingerprint(env_name: str, noise: str, seed: int, cfg: dict) -> dict[str, st
     return {"expert distances": digest(model.expert_distances), "episode distances": digest(distances),
             "coupling": digest(coupling), "step costs": digest(costs),
             "raw rewards": digest(model.episode_rewards(points)[0]),
-            "reference": digest(model.standardiser.reference), "rewards": digest(model.rewards(batch))}
+            "reference": "none" if model.standardiser.reference is None else digest(model.standardiser.reference),
+            "rewards": digest(model.rewards(batch))}
 
 
 def cell(value: float, fmt: str) -> str:
