@@ -60,13 +60,15 @@ def finished_results(out_dir: Path) -> dict[str, dict]:
 
 
 def run_identity(run_dir: Path) -> dict[str, str]:
-    """A run's label and config id, from its config.json (so runs made before either existed get
-    them too); empty when config.json is unreadable."""
+    """A run's label and config id (so runs made before either existed get them too) and the
+    machine that made it, from its config.json; all empty when config.json is unreadable, the
+    machine empty for runs made before config.json recorded it."""
     try:
-        spec = json.loads((run_dir / CONFIG).read_text())["spec"]
+        config = json.loads((run_dir / CONFIG).read_text())
+        spec = config["spec"]
     except (OSError, json.JSONDecodeError, KeyError, TypeError):
-        return {"label": "", "config_id": ""}
-    return {"label": spec.get("label", ""), "config_id": config_id_of(spec)}
+        return {"label": "", "config_id": "", "machine": ""}
+    return {"label": spec.get("label", ""), "config_id": config_id_of(spec), "machine": str(config.get("machine", ""))}
 
 
 def write_runs_csv(out_dir: Path) -> Path:
@@ -91,19 +93,12 @@ def staging_folder(spec: RunSpec, out_dir: Path) -> Path:
 def run_config(spec: RunSpec) -> dict[str, Any]:
     """config.json: the resolved spec and what produced the run, the machine included: the same
     spec on another CPU model can give another run (GWIL's and BC's do: a float difference grows
-    over a run), so a cell pooling runs from two CPUs may pool samples of two machines."""
+    over a run), so a cell pooling runs from two CPUs may pool samples of two machines
+    (`run_identity` reads it back)."""
     from benchmark.machine import machine
     return {"run_id": spec.run_id, "spec": asdict(spec), "git_commit": git_commit(),
             "versions": package_versions(), "machine": machine()}
 
-
-def run_machine(run_dir: Path) -> str:
-    """The machine that made a run, from its config.json; empty for runs made before config.json
-    recorded it, or with an unreadable config."""
-    try:
-        return str(json.loads((run_dir / CONFIG).read_text()).get("machine", ""))
-    except (OSError, json.JSONDecodeError, AttributeError):
-        return ""
 
 
 def base_result(spec: RunSpec) -> dict[str, Any]:

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from algorithms.context import SNAPSHOT_DIR
-from benchmark.store import METRICS, RUNS_CSV, run_dir, run_identity, run_machine
+from benchmark.store import METRICS, RUNS_CSV, run_dir, run_identity
 from datasets.errors import UserError
 
 
@@ -90,9 +90,9 @@ def load_results(folders: list[Path]) -> Results:
     for col in ("return_mean", "return_std", "normalized_return", "best_return", "best_normalized_return"):
         runs[col] = pd.to_numeric(runs[col], errors="coerce")
     identity = pd.DataFrame([run_identity(run_dir(f, r)) for f, r in zip(runs.folder, runs.run_id)],
-                            index=runs.index, columns=["label", "config_id"])
-    runs[["label", "config_id"]] = identity  # from config.json: runs.csv files older than the columns lack them
-    runs["machine"] = [run_machine(run_dir(f, r)) for f, r in zip(runs.folder, runs.run_id)]
+                            index=runs.index, columns=["label", "config_id", "machine"])
+    # from config.json: runs.csv files older than the columns lack label and config id; it has no machine column
+    runs[["label", "config_id", "machine"]] = identity
     runs["method"] = runs.algo
     runs["algo"] = column_names(runs)
     runs.loc[(runs.status == "ok") & ~np.isfinite(runs.return_mean), "status"] = "failed"  # never ok
