@@ -204,21 +204,39 @@ def state_action_points(states: np.ndarray, actions: np.ndarray, state_scale: fl
     return np.hstack(blocks)
 
 
+@dataclass(frozen=True)
+class Coupled:
+    """One episode's points coupled with the expert's: what `gw_rewards` is computed from."""
+
+    stride: int  # the points kept are every stride-th
+    marginal: np.ndarray | None  # the kept points' (with the start anchor first), None: uniform
+    distances: np.ndarray  # among the kept points
+    coupling: np.ndarray
+    costs: np.ndarray  # each kept point's share c_i of the GW distance
+
+
+def couple(points: np.ndarray, expert_distances: np.ndarray, max_points: int, scale: float | None = None,
+           anchor_mass: float = 0.0, expert_marginal: np.ndarray | None = None) -> Coupled:
+    """The episode's points at a stride in time (at most `max_points`), with the start anchor at
+    `anchor_mass`, their distances divided by `scale` (None: their own maximum), coupled with the
+    expert's (`expert_marginal`: its marginal, None: uniform; its distances then include its own
+    anchor)."""
+    stride = stride_for(len(points), max_points)
+    kept, marginal = with_start_anchor(points[::stride], anchor_mass)
+    distances = normalised_distances(kept, scale)
+    coupling = gw_coupling(distances, expert_distances, marginal, expert_marginal)
+    return Coupled(stride, marginal, distances, coupling, gw_step_costs(distances, expert_distances, coupling))
+
+
 def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int,
                scale: float | None = None, anchor_mass: float = 0.0,
                expert_marginal: np.ndarray | None = None) -> tuple[np.ndarray, float]:
-    """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance;
-    `scale`: what the episode's distances are divided by (None: their own maximum); `anchor_mass`:
-    the start anchor's share of the episode's marginal, with `expert_marginal` the expert's (its
-    distances then include its own anchor); a point's raw reward is then minus its cost per unit
+    """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance (the
+    arguments: `couple`'s); with the start anchor a point's raw reward is minus its cost per unit
     of its mass, -c_i / p_i, which is -n c_i for uniform marginals."""
-    stride = stride_for(len(points), max_points)
-    kept, marginal = with_start_anchor(points[::stride], anchor_mass)
-    da = normalised_distances(kept, scale)
-    coupling = gw_coupling(da, expert_distances, marginal, expert_marginal)
-    costs = gw_step_costs(da, expert_distances, coupling)
-    per_step = -len(kept) * costs if marginal is None else -(costs / marginal)[1:]
-    return np.repeat(per_step, stride)[:len(points)], float(costs.sum())
+    c = couple(points, expert_distances, max_points, scale, anchor_mass, expert_marginal)
+    per_step = -len(c.costs) * c.costs if c.marginal is None else -(c.costs / c.marginal)[1:]
+    return np.repeat(per_step, c.stride)[:len(points)], float(c.costs.sum())
 
 
 RewardMap = Literal["sigmoid", "softplus", "identity"]
@@ -352,8 +370,11 @@ class GwilRewardModel:
 
     def episode_rewards(self, points: np.ndarray) -> tuple[np.ndarray, float]:
         """`gw_rewards` of one episode's points against the expert trajectory, with this model's settings."""
-        return gw_rewards(points, self.expert_distances, self.max_points, self.imitator_scale,
-                          self.anchor_mass, self.expert_marginal)
+        return gw_rewards(points, *self.coupling_settings())
+
+    def coupling_settings(self) -> tuple:
+        """What `couple` and `gw_rewards` take after the points, as this model sets them."""
+        return self.expert_distances, self.max_points, self.imitator_scale, self.anchor_mass, self.expert_marginal
 
     def state_scale(self, batch: Batch) -> float:
         if self.fixed_unit is not None:

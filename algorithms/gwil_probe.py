@@ -28,8 +28,7 @@ import numpy as np
 import yaml
 
 from algorithms import ALGORITHMS
-from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_step_costs, normalised_distances, reference_indices,
-                             stride_for, with_start_anchor)
+from algorithms.gwil import GwilRewardModel, couple, reference_indices
 from algorithms.policy_io import PolicySnapshot
 from datasets import rollout
 from datasets.prepare import noisy_demonstrations
@@ -99,16 +98,13 @@ def fingerprint(env_name: str, noise: str, seed: int, cfg: dict) -> dict[str, st
     scored = demos[(max(references) + 1) % len(demos)]
     states, actions = scored.states[:-1], scored.actions
     points = model.points(states, actions, model.state_scale({"observations": states}))
-    kept, marginal = with_start_anchor(points[::stride_for(len(points), model.max_points)], model.anchor_mass)
-    distances = normalised_distances(kept, model.imitator_scale)
-    coupling = gw_coupling(distances, model.expert_distances, marginal, model.expert_marginal)
-    costs = gw_step_costs(distances, model.expert_distances, coupling)
+    coupled = couple(points, *model.coupling_settings())
     n = len(actions)
     batch = {"observations": states, "actions": actions, "dones": np.arange(n) == n - 1,
              "truncated": np.zeros(n, dtype=bool), "segment_ids": np.zeros(n, dtype=np.int64),
              "env_ids": np.zeros(n, dtype=np.int64)}
-    return {"expert distances": digest(model.expert_distances), "episode distances": digest(distances),
-            "coupling": digest(coupling), "step costs": digest(costs),
+    return {"expert distances": digest(model.expert_distances), "episode distances": digest(coupled.distances),
+            "coupling": digest(coupled.coupling), "step costs": digest(coupled.costs),
             "raw rewards": digest(model.episode_rewards(points)[0]),
             "reference": "none" if model.standardiser.reference is None else digest(model.standardiser.reference),
             "rewards": digest(model.rewards(batch))}
