@@ -53,6 +53,17 @@ permutations keep, so shuffle invariance holds (tests). At mass 0.5 the in-place
 the demonstrations earn instead of more (a step's distance from the start is mostly its joints');
 trained, two seeds of three stand (docs/tuning.md, GWIL).
 
+Sorted states (`sorted_state_weight`, off by default). Another way to see levels: fused GW,
+which adds to GW's structure term a cost between the two sides' points themselves, w <M, T> +
+(1 - w) GW(T). A cost between states of two domains needs a description that the noise keeps;
+each state's coordinates sorted is one for shuffle (a permutation does not change the sorted
+values, so shuffle invariance holds, tested), and, unlike distances, it sees a level: a hop at
+2.4 m/s has a value a hop in place lacks. Each rank (the k-th smallest value) is standardised by
+the expert trajectory's own mean and std of that rank, else the joints' large angular velocities
+would drown the forward velocity's rank; M_ij is the mean squared difference over ranks.
+Under matrix noise (doubly-stochastic, Normal) sorted values change with the noise, as GW's
+distances do. The probe's ordering at w = 0.2 and its training: docs/tuning.md, GWIL.
+
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
 exactly the expert episode's GW distance (tests/test_gwil.py), and a policy that stands and sways
@@ -156,13 +167,25 @@ def normalised_distances(points: np.ndarray, scale: float | None = None) -> np.n
 
 
 def gw_coupling(da: np.ndarray, de: np.ndarray, p: np.ndarray | None = None,
-                q: np.ndarray | None = None) -> np.ndarray:
+                q: np.ndarray | None = None, feature_costs: np.ndarray | None = None,
+                feature_share: float = 0.0) -> np.ndarray:
     """The GW coupling between two sets of points given their distance matrices and marginals
-    (None: uniform)."""
+    (None: uniform); with `feature_costs` M and a share w > 0, the fused GW coupling, minimising
+    w <M, T> + (1 - w) GW(T) (POT's alpha is 1 - w)."""
     import ot  # here, not at the top: POT pulls in scikit-learn (~1.7 s), which every other command would pay
     p = ot.unif(len(da)) if p is None else p
     q = ot.unif(len(de)) if q is None else q
+    if feature_share:
+        return ot.gromov.fused_gromov_wasserstein(feature_costs, da, de, p, q, loss_fun="square_loss",
+                                                  alpha=1.0 - feature_share)
     return ot.gromov.gromov_wasserstein(da, de, p, q, loss_fun="square_loss")
+
+
+def sorted_states(points: np.ndarray, state_dim: int) -> np.ndarray:
+    """Each point's state block sorted: a description of a state that a permutation of its
+    coordinates leaves unchanged, and that, unlike distances, sees each value's level ("Sorted
+    states" in the docstring)."""
+    return np.sort(points[:, :state_dim], axis=1)
 
 
 def with_start_anchor(points: np.ndarray, mass: float) -> tuple[np.ndarray, np.ndarray | None]:
@@ -174,10 +197,14 @@ def with_start_anchor(points: np.ndarray, mass: float) -> tuple[np.ndarray, np.n
     return np.vstack([points[:1], points]), np.r_[mass, np.full(len(points), (1 - mass) / len(points))]
 
 
-def gw_step_costs(da: np.ndarray, de: np.ndarray, coupling: np.ndarray) -> np.ndarray:
-    """c_i = sum_j T_ij sum_kl (da_ik - de_jl)^2 T_kl: each agent point's share (sums to GW)."""
+def gw_step_costs(da: np.ndarray, de: np.ndarray, coupling: np.ndarray, feature_costs: np.ndarray | None = None,
+                  feature_share: float = 0.0) -> np.ndarray:
+    """c_i = sum_j T_ij sum_kl (da_ik - de_jl)^2 T_kl: each agent point's share (sums to GW); with a
+    feature share w, w sum_j T_ij M_ij + (1 - w) times that (sums to the fused objective)."""
     p, q = coupling.sum(1), coupling.sum(0)
     pair_cost = (da ** 2 @ p)[:, None] + (de ** 2 @ q)[None, :] - 2 * da @ coupling @ de.T
+    if feature_share:
+        pair_cost = feature_share * feature_costs + (1.0 - feature_share) * pair_cost
     return (coupling * pair_cost).sum(1)
 
 
@@ -215,26 +242,54 @@ class Coupled:
     costs: np.ndarray  # each kept point's share c_i of the GW distance
 
 
+@dataclass(frozen=True)
+class SortedStateTerm:
+    """The fused term on sorted states: each rank (the k-th smallest coordinate) standardised by
+    the expert trajectory's mean and std of that rank, so a rank that barely varies in the
+    expert's states (as the forward velocity's, among the joints' large angular velocities)
+    weighs as much as one that varies a lot; a cost is the mean squared difference over ranks."""
+
+    expert_features: np.ndarray  # the expert's kept points, standardised per rank
+    share: float  # w, of the fused objective
+    state_dim: int
+    rank_mean: np.ndarray
+    rank_std: np.ndarray
+
+    @classmethod
+    def from_expert(cls, expert_points: np.ndarray, state_dim: int, share: float) -> "SortedStateTerm":
+        ranks = sorted_states(expert_points, state_dim)
+        mean, std = ranks.mean(0), ranks.std(0) + 1e-8
+        return cls((ranks - mean) / std, share, state_dim, mean, std)
+
+    def costs(self, kept: np.ndarray) -> np.ndarray:
+        features = (sorted_states(kept, self.state_dim) - self.rank_mean) / self.rank_std
+        return cdist(features, self.expert_features, "sqeuclidean") / self.state_dim
+
+
 def couple(points: np.ndarray, expert_distances: np.ndarray, max_points: int, scale: float | None = None,
-           anchor_mass: float = 0.0, expert_marginal: np.ndarray | None = None) -> Coupled:
+           anchor_mass: float = 0.0, expert_marginal: np.ndarray | None = None,
+           sorted_term: SortedStateTerm | None = None) -> Coupled:
     """The episode's points at a stride in time (at most `max_points`), with the start anchor at
     `anchor_mass`, their distances divided by `scale` (None: their own maximum), coupled with the
     expert's (`expert_marginal`: its marginal, None: uniform; its distances then include its own
-    anchor)."""
+    anchor), fused with `sorted_term` when given."""
     stride = stride_for(len(points), max_points)
     kept, marginal = with_start_anchor(points[::stride], anchor_mass)
     distances = normalised_distances(kept, scale)
-    coupling = gw_coupling(distances, expert_distances, marginal, expert_marginal)
-    return Coupled(stride, marginal, distances, coupling, gw_step_costs(distances, expert_distances, coupling))
+    features, share = (None, 0.0) if sorted_term is None else (sorted_term.costs(kept), sorted_term.share)
+    coupling = gw_coupling(distances, expert_distances, marginal, expert_marginal, features, share)
+    return Coupled(stride, marginal, distances, coupling,
+                   gw_step_costs(distances, expert_distances, coupling, features, share))
 
 
 def gw_rewards(points: np.ndarray, expert_distances: np.ndarray, max_points: int,
                scale: float | None = None, anchor_mass: float = 0.0,
-               expert_marginal: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+               expert_marginal: np.ndarray | None = None,
+               sorted_term: SortedStateTerm | None = None) -> tuple[np.ndarray, float]:
     """Raw rewards -n c_i of one episode's points against the expert's, and the GW distance (the
     arguments: `couple`'s); with the start anchor a point's raw reward is minus its cost per unit
     of its mass, -c_i / p_i, which is -n c_i for uniform marginals."""
-    c = couple(points, expert_distances, max_points, scale, anchor_mass, expert_marginal)
+    c = couple(points, expert_distances, max_points, scale, anchor_mass, expert_marginal, sorted_term)
     per_step = -len(c.costs) * c.costs if c.marginal is None else -(c.costs / c.marginal)[1:]
     return np.repeat(per_step, c.stride)[:len(points)], float(c.costs.sum())
 
@@ -315,6 +370,9 @@ class GwilSettings:
     # the share of each side's marginal held by its episode's first point, repeated as an anchor
     # (docstring, "Start anchor"); 0: uniform marginals, the original's
     start_anchor_mass: Annotated[float, Range(0, 1, high_open=True)] = 0.0
+    # the share of the fused GW objective held by the sorted states' costs (docstring, "Sorted
+    # states"); 0: GW alone, the original's
+    sorted_state_weight: Annotated[float, Range(0, 1, high_open=True)] = 0.0
 
 
 class GwilRewardModel:
@@ -341,6 +399,8 @@ class GwilRewardModel:
         # episode's own: a policy that barely moves is seen as barely moving (docstring, "Scale")
         self.imitator_scale = (float(cdist(expert_points, expert_points).max())
                                if cfg.get("distance_scale", "episode_max") == "expert_max" else None)
+        share = cfg.get("sorted_state_weight", 0.0)
+        self.sorted_term = SortedStateTerm.from_expert(anchored, expert_states.shape[1], share) if share else None
         reference = None
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
@@ -374,7 +434,8 @@ class GwilRewardModel:
 
     def coupling_settings(self) -> tuple:
         """What `couple` and `gw_rewards` take after the points, as this model sets them."""
-        return self.expert_distances, self.max_points, self.imitator_scale, self.anchor_mass, self.expert_marginal
+        return (self.expert_distances, self.max_points, self.imitator_scale, self.anchor_mass, self.expert_marginal,
+                self.sorted_term)
 
     def state_scale(self, batch: Batch) -> float:
         if self.fixed_unit is not None:

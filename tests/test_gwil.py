@@ -94,7 +94,8 @@ def _model(episode, **cfg) -> GwilRewardModel:
     return GwilRewardModel(episode.states[:-1], episode.actions, {**CFG, **cfg})
 
 
-@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0}, {"start_anchor_mass": 0.5}])
+@pytest.mark.parametrize("variant", [{}, {"integral_weight": 10.0}, {"start_anchor_mass": 0.5},
+                                     {"sorted_state_weight": 0.2}])
 def test_rewards_under_shuffle_equal_clean_and_differ_under_normal(demos, variant):
     batch = _episodes_batch((_imitator_states(120), _random_actions(120)),
                             (_imitator_states(80), _random_actions(80)))
@@ -354,6 +355,37 @@ def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
     assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # blind to the forward speed
     expert_sum, in_place_sum, standing_sum = paid[10.0]
     assert expert_sum > 3 * in_place_sum and expert_sum > 1000 * standing_sum, paid
+
+
+def test_sorted_states_see_the_forward_speed_and_at_weight_0_change_nothing():
+    """The fused term on sorted states sees each value's level, which distances cannot: the
+    expert's episode with its forward velocity centred (a hop in place, paid exactly the expert's
+    reward by GW alone) earns less than the expert's own at weight 0.2, and a hold of the first state nearly
+    nothing; the term's costs of the expert's own points against themselves are zero on the
+    diagonal; at weight 0 nothing changes (the term is not built)."""
+    from algorithms.base import env_settings
+    from algorithms.gwil import SortedStateTerm
+    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
+    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
+    expert = clean.episodes[1]
+    in_place = expert.states[:-1] - np.eye(11)[5] * expert.states[:-1, 5].mean()
+    batch = _episodes_batch((expert.states[:-1], expert.actions), (in_place, expert.actions),
+                            _standing(clean.episodes[0], 0))
+    paid = {}
+    for weight in (0.0, 0.2):
+        cfg = {**env_settings("gwil.yaml", "hopper"), "sorted_state_weight": weight}
+        model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
+        assert (model.sorted_term is None) == (weight == 0.0)
+        rewards = model.rewards(batch)
+        paid[weight] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
+    assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # GW alone: blind to the speed
+    expert_sum, in_place_sum, standing_sum = paid[0.2]
+    # measured: 507.6 against 412.5 (1.23x) and 26.2
+    assert expert_sum > 1.15 * in_place_sum and expert_sum > 10 * standing_sum, paid
+    points = np.random.default_rng(0).normal(size=(30, 5))
+    term = SortedStateTerm.from_expert(points, 4, 0.2)
+    np.testing.assert_allclose(np.diag(term.costs(points)), 0.0, atol=1e-12)
+    assert term.costs(points[:, [3, 1, 0, 2, 4]]) == pytest.approx(term.costs(points))  # a permutation of the states
 
 
 def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_path):
