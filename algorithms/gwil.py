@@ -304,17 +304,19 @@ class RewardStandardiser:
     (bounded in (0, 1)), softplus (the adversarial methods' form, unbounded above) or identity (z
     itself, the original's: sign-neutral, its mean over the reference 0)."""
 
-    def __init__(self, size: int, reference: np.ndarray | None = None, reward_map: RewardMap = "sigmoid"):
+    def __init__(self, size: int, reference: np.ndarray | None = None, reward_map: RewardMap = "sigmoid",
+                 temperature: float = 1.0):
         if reward_map not in REWARD_MAPS:
             raise ValueError(f"unknown reward_map {reward_map!r}; valid: {', '.join(REWARD_MAPS)}")
         self.size = size
         self.recent = np.empty(0)
         self.reference = reference
         self.map = REWARD_MAPS[reward_map]
+        self.temperature = temperature  # z's unit: this many of the reference's stds
 
     def __call__(self, raw: np.ndarray) -> np.ndarray:
         reference = self.reference if self.reference is not None else self.recent if len(self.recent) else raw
-        return self.map((raw - reference.mean()) / (reference.std() + 1e-8))
+        return self.map((raw - reference.mean()) / (self.temperature * (reference.std() + 1e-8)))
 
     def push(self, raw: np.ndarray) -> None:
         self.recent = np.concatenate([self.recent, raw])[-self.size:]
@@ -350,6 +352,9 @@ class GwilSettings:
     ppo: LearnerSettings
     distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's
     reward_map: RewardMap = "sigmoid"  # what the standardised reward z passes through (docstring)
+    # z's unit in the reference's stds: above 1 the sigmoid's slope reaches further from the
+    # reference, so a step far from the expert's still earns by how far it is (docs/tuning.md, GWIL)
+    reward_temperature: PositiveFloat = 1.0
     # the standardised reward z of the absorbing state after a termination (DAC's treatment, paid
     # for the rest of PPO's discounted horizon on the terminating step); None: nothing after it
     absorbing_reward: float | None = None
@@ -409,7 +414,8 @@ class GwilRewardModel:
             if cfg.get("reference_choice", "next") == "nearest":  # the candidates nearest the imitated one
                 scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:cfg["reference_episodes"]]
             reference = np.concatenate([rewards for rewards, _ in scored])
-        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"))
+        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"),
+                                               cfg.get("reward_temperature", 1.0))
         # what the absorbing state's reward, forever after a termination, is worth on the terminating step
         absorbing = cfg.get("absorbing_reward")
         if absorbing is not None and gamma is None:

@@ -250,13 +250,14 @@ def test_in_the_experts_unit_a_shrunk_motion_is_far_from_the_expert(demos):
     assert ratios["episode_max"] == pytest.approx(1.0, abs=1e-9) and ratios["expert_max"] > 5, ratios
 
 
-def test_the_reward_map_is_sigmoid_softplus_or_identity_of_the_standardised_reward():
+def test_the_reward_map_is_sigmoid_softplus_or_identity_of_the_standardised_reward_at_its_temperature():
     from algorithms.gwil import RewardStandardiser
     raw = np.array([-1.0, 0.0, 1.0])  # mean 0, std sqrt(2/3): z = raw * sqrt(3/2)
     z = raw / (np.sqrt(2 / 3) + 1e-8)
     np.testing.assert_allclose(RewardStandardiser(10)(raw), 1 / (1 + np.exp(-z)), rtol=1e-12)
     np.testing.assert_allclose(RewardStandardiser(10, reward_map="softplus")(raw), np.log1p(np.exp(z)), rtol=1e-12)
     np.testing.assert_allclose(RewardStandardiser(10, reward_map="identity")(raw), z, rtol=1e-12)
+    np.testing.assert_allclose(RewardStandardiser(10, temperature=3.0)(raw), 1 / (1 + np.exp(-z / 3)), rtol=1e-12)
     with pytest.raises(ValueError, match="unknown reward_map 'tanh'; valid: sigmoid, softplus, identity"):
         RewardStandardiser(10, reward_map="tanh")
 
