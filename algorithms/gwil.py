@@ -249,7 +249,7 @@ class SortedStateTerm:
     expert's states (as the forward velocity's, among the joints' large angular velocities)
     weighs as much as one that varies a lot; a cost is the mean squared difference over ranks."""
 
-    expert_features: np.ndarray  # the expert's kept points, standardised per rank
+    expert_features: np.ndarray  # the expert's kept points (with the start anchor, if any), standardised per rank
     share: float  # w, of the fused objective
     state_dim: int
     rank_mean: np.ndarray
