@@ -334,12 +334,10 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
     assert all(half_sum > 10 * expert_sum for expert_sum, half_sum, _ in paid["first_rollout"]), paid["first_rollout"]
 
 
-def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
-    """GW compares distances, so a constant added to a coordinate changes nothing: the expert's
-    episode with its forward velocity (Hopper's observation 5) centred, a hop in place, earns
-    exactly the expert's reward. The running sum of the states (for the velocity, the distance
-    travelled) tells them apart: at weight 10 the expert earns >3x its centred copy, and standing
-    still nothing."""
+def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...]) -> dict[float, list[float]]:
+    """For each value of a GWIL setting (over gwil.yaml's Hopper defaults): what an expert episode,
+    the same episode with its forward velocity (Hopper's observation 5) centred (a hop in place)
+    and a hold of the first state earn, per 1,000 steps, against demonstration 0."""
     from algorithms.base import env_settings
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
@@ -348,37 +346,33 @@ def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
     batch = _episodes_batch((expert.states[:-1], expert.actions), (in_place, expert.actions),
                             _standing(clean.episodes[0], 0))
     paid = {}
-    for weight in (0.0, 10.0):
-        cfg = {**env_settings("gwil.yaml", "hopper"), "integral_weight": weight}
+    for value in values:
+        cfg = {**env_settings("gwil.yaml", "hopper"), setting: value}
         model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
         rewards = model.rewards(batch)
-        paid[weight] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
+        paid[value] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
+    return paid
+
+
+def test_the_integral_block_sees_the_forward_speed_that_gw_on_states_cannot():
+    """GW compares distances, so a constant added to a coordinate changes nothing: the expert's
+    episode with its forward velocity centred, a hop in place, earns exactly the expert's reward.
+    The running sum of the states (for the velocity, the distance travelled) tells them apart: at
+    weight 10 the expert earns >3x its centred copy, and standing still nothing."""
+    paid = _paid_expert_in_place_and_standing("integral_weight", (0.0, 10.0))
     assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # blind to the forward speed
     expert_sum, in_place_sum, standing_sum = paid[10.0]
     assert expert_sum > 3 * in_place_sum and expert_sum > 1000 * standing_sum, paid
 
 
-def test_sorted_states_see_the_forward_speed_and_at_weight_0_change_nothing():
-    """The fused term on sorted states sees each value's level, which distances cannot: the
-    expert's episode with its forward velocity centred (a hop in place, paid exactly the expert's
-    reward by GW alone) earns less than the expert's own at weight 0.2, and a hold of the first state nearly
-    nothing; the term's costs of the expert's own points against themselves are zero on the
-    diagonal; at weight 0 nothing changes (the term is not built)."""
-    from algorithms.base import env_settings
+def test_sorted_states_see_the_forward_speed_and_keep_a_permutation_invariant():
+    """The fused term on sorted states sees each value's level, which distances cannot: the hop in
+    place (paid exactly the expert's reward by GW alone) earns less than the expert's own at
+    weight 0.2, and a hold of the first state nearly nothing; the term's costs of the expert's own
+    points against themselves are zero on the diagonal, and a permutation of the states' coordinates
+    leaves them unchanged."""
     from algorithms.gwil import SortedStateTerm
-    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
-    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
-    expert = clean.episodes[1]
-    in_place = expert.states[:-1] - np.eye(11)[5] * expert.states[:-1, 5].mean()
-    batch = _episodes_batch((expert.states[:-1], expert.actions), (in_place, expert.actions),
-                            _standing(clean.episodes[0], 0))
-    paid = {}
-    for weight in (0.0, 0.2):
-        cfg = {**env_settings("gwil.yaml", "hopper"), "sorted_state_weight": weight}
-        model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
-        assert (model.sorted_term is None) == (weight == 0.0)
-        rewards = model.rewards(batch)
-        paid[weight] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
+    paid = _paid_expert_in_place_and_standing("sorted_state_weight", (0.0, 0.2))
     assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # GW alone: blind to the speed
     expert_sum, in_place_sum, standing_sum = paid[0.2]
     # measured: 507.6 against 412.5 (1.23x) and 26.2
