@@ -62,7 +62,8 @@ values, so shuffle invariance holds, tested), and, unlike distances, it sees a l
 the expert trajectory's own mean and std of that rank, else the joints' large angular velocities
 would drown the forward velocity's rank; M_ij is the mean squared difference over ranks.
 Under matrix noise (doubly-stochastic, Normal) sorted values change with the noise, as GW's
-distances do. The probe's ordering at w = 0.2 and its training: docs/tuning.md, GWIL.
+distances do. At w = 0.2 the probe pays six trained policies nearly in order of their speed;
+trained, four seeds of six stand (docs/tuning.md, GWIL).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -93,7 +94,8 @@ The sigmoid then maps z to (0, 1): every step survived still earns a positive re
 which ends when the agent falls and whose expert never falls, a reward negative for half the steps,
 as the original's z, teaches the agent to fall: `reward_map: identity`, trained, falls within 13-51
 steps in 6 of 6 runs, docs/tuning.md), but a step 2 std better than the buffer earns
-~0.9 and one 2 std worse ~0.1. Measured (tests/test_gwil.py's episodes: demonstration 1 against
+~0.9 and one 2 std worse ~0.1 (`reward_temperature` k divides z by k, widening that range;
+trained at k = 3 with sorted states, every seed stood). Measured (tests/test_gwil.py's episodes: demonstration 1 against
 demonstration 0, 1,000 steps standing on demonstration 0's first state and action with a tiny
 drift): with the two in one first rollout the expert episode earns 692-704, the standing one
 307-323 (2.1-2.3x); after a rollout of standing episodes (the imitator stuck) 721-765 against
