@@ -95,7 +95,8 @@ which ends when the agent falls and whose expert never falls, a reward negative 
 as the original's z, teaches the agent to fall: `reward_map: identity`, trained, falls within 13-51
 steps in 6 of 6 runs, docs/tuning.md), but a step 2 std better than the buffer earns
 ~0.9 and one 2 std worse ~0.1 (`reward_temperature` k divides z by k, widening that range;
-trained at k = 3 with sorted states, every seed stood). Measured (tests/test_gwil.py's episodes: demonstration 1 against
+trained at k = 3 with sorted states, every seed stood).
+Measured (tests/test_gwil.py's episodes: demonstration 1 against
 demonstration 0, 1,000 steps standing on demonstration 0's first state and action with a tiny
 drift): with the two in one first rollout the expert episode earns 692-704, the standing one
 307-323 (2.1-2.3x); after a rollout of standing episodes (the imitator stuck) 721-765 against
