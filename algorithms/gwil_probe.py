@@ -70,16 +70,17 @@ def scored_episodes(env_name: str, noise: str, seed: int, policies: list[Path],
     hold = len(start.actions)
     episodes.append(("standing (first state held)", np.repeat(start.states[:1], hold, 0),
                      np.repeat(start.actions[:1], hold, 0), float("nan"), 0.0))
-    out = []
-    for name, states, actions, ret, velocity in episodes:
-        n = len(actions)
-        dones = np.zeros(n, dtype=bool)
-        dones[-1] = True
-        batch = {"observations": states, "actions": actions, "dones": dones, "truncated": np.zeros(n, dtype=bool),
-                 "segment_ids": np.zeros(n, dtype=np.int64), "env_ids": np.zeros(n, dtype=np.int64)}
-        out.append((name, {"steps": n, "velocity": velocity, "return": ret,
-                           "reward": float(model.rewards(batch).sum())}))
-    return out
+    return [(name, {"steps": len(actions), "velocity": velocity, "return": ret,
+                    "reward": float(model.rewards(whole_episode_batch(states, actions)).sum())})
+            for name, states, actions, ret, velocity in episodes]
+
+
+def whole_episode_batch(states: np.ndarray, actions: np.ndarray) -> dict[str, np.ndarray]:
+    """One complete episode as a rollout the reward model relabels: one env, one segment, ended."""
+    n = len(actions)
+    return {"observations": states, "actions": actions, "dones": np.arange(n) == n - 1,
+            "truncated": np.zeros(n, dtype=bool), "segment_ids": np.zeros(n, dtype=np.int64),
+            "env_ids": np.zeros(n, dtype=np.int64)}
 
 
 def digest(array: np.ndarray) -> str:
@@ -99,10 +100,7 @@ def fingerprint(env_name: str, noise: str, seed: int, cfg: dict) -> dict[str, st
     states, actions = scored.states[:-1], scored.actions
     points = model.points(states, actions, model.state_scale({"observations": states}))
     coupled = couple(points, *model.coupling_settings())
-    n = len(actions)
-    batch = {"observations": states, "actions": actions, "dones": np.arange(n) == n - 1,
-             "truncated": np.zeros(n, dtype=bool), "segment_ids": np.zeros(n, dtype=np.int64),
-             "env_ids": np.zeros(n, dtype=np.int64)}
+    batch = whole_episode_batch(states, actions)
     return {"expert distances": digest(model.expert_distances), "episode distances": digest(coupled.distances),
             "coupling": digest(coupled.coupling), "step costs": digest(coupled.costs),
             "raw rewards": digest(model.episode_rewards(points)[0]),

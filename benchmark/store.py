@@ -100,7 +100,6 @@ def run_config(spec: RunSpec) -> dict[str, Any]:
             "versions": package_versions(), "machine": machine()}
 
 
-
 def base_result(spec: RunSpec) -> dict[str, Any]:
     """The keys of result.json that every run has, whatever its outcome."""
     return {"run_id": spec.run_id, "algo": spec.algo, "label": spec.label, "config_id": spec.config_id,
