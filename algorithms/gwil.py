@@ -63,7 +63,10 @@ the expert trajectory's own mean and std of that rank, else the joints' large an
 would drown the forward velocity's rank; M_ij is the mean squared difference over ranks.
 Under matrix noise (doubly-stochastic, Normal) sorted values change with the noise, as GW's
 distances do. At w = 0.2 the probe pays six trained policies nearly in order of their speed;
-trained, four seeds of six stand (docs/tuning.md, GWIL).
+trained, four seeds of six stand (docs/tuning.md, GWIL). `sorted_state_ramp_from` / `_to` ramp
+w in over training (0 before, linear between, full after; the demonstrations' reference is
+recomputed as w moves), so the early rollouts, in which the defaults' seeds learn to survive,
+are paid by GW alone, and the survivors are then paid by their speed.
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -146,7 +149,7 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Literal
 
 import numpy as np
@@ -269,6 +272,11 @@ class SortedStateTerm:
         return cdist(features, self.expert_features, "sqeuclidean") / self.state_dim
 
 
+def share_of(term: SortedStateTerm | None) -> float:
+    """The sorted-state term's weight in the fused objective (0: no term)."""
+    return 0.0 if term is None else term.share
+
+
 def couple(points: np.ndarray, expert_distances: np.ndarray, max_points: int, scale: float | None = None,
            anchor_mass: float = 0.0, expert_marginal: np.ndarray | None = None,
            sorted_term: SortedStateTerm | None = None) -> Coupled:
@@ -381,6 +389,10 @@ class GwilSettings:
     # the share of the fused GW objective held by the sorted states' costs (docstring, "Sorted
     # states"); 0: GW alone, the original's
     sorted_state_weight: Annotated[float, Range(0, 1, high_open=True)] = 0.0
+    # the sorted term ramped in over training: off until this share of the budget, then linearly
+    # up to `sorted_state_weight` at `sorted_state_ramp_to` (both 0: the full weight from the start)
+    sorted_state_ramp_from: Annotated[float, Range(0, 1)] = 0.0
+    sorted_state_ramp_to: Annotated[float, Range(0, 1)] = 0.0
 
 
 class GwilRewardModel:
@@ -408,17 +420,21 @@ class GwilRewardModel:
         self.imitator_scale = (float(cdist(expert_points, expert_points).max())
                                if cfg.get("distance_scale", "episode_max") == "expert_max" else None)
         share = cfg.get("sorted_state_weight", 0.0)
-        self.sorted_term = SortedStateTerm.from_expert(anchored, expert_states.shape[1], share) if share else None
-        reference = None
+        self.full_sorted_term = SortedStateTerm.from_expert(anchored, expert_states.shape[1], share) if share else None
+        self.sorted_ramp = (cfg.get("sorted_state_ramp_from", 0.0), cfg.get("sorted_state_ramp_to", 0.0))
+        if self.sorted_ramp[0] > self.sorted_ramp[1]:
+            raise ValueError(f"sorted_state_ramp_from ({self.sorted_ramp[0]}) is after sorted_state_ramp_to "
+                             f"({self.sorted_ramp[1]}); valid: from <= to, both in [0, 1]")
+        self.sorted_term = self.sorted_term_at(0.0)
+        self.reference_points: list[np.ndarray] | None = None
         if cfg.get("reward_reference", "imitator") == "demonstrations":
             if not other_episodes:
                 raise ValueError("reward_reference: demonstrations needs demonstrations besides the imitated one")
-            scored = [self.episode_rewards(self.points(s, a, expert_unit)) for s, a in other_episodes]
-            if cfg.get("reference_choice", "next") == "nearest":  # the candidates nearest the imitated one
-                scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:cfg["reference_episodes"]]
-            reference = np.concatenate([rewards for rewards, _ in scored])
-        self.standardiser = RewardStandardiser(cfg["reward_buffer"], reference, cfg.get("reward_map", "sigmoid"),
-                                               cfg.get("reward_temperature", 1.0))
+            self.reference_points = [self.points(s, a, expert_unit) for s, a in other_episodes]
+        self.reference_choice = cfg.get("reference_choice", "next")
+        self.reference_episodes = cfg.get("reference_episodes")
+        self.standardiser = RewardStandardiser(cfg["reward_buffer"], self.reference(),
+                                               cfg.get("reward_map", "sigmoid"), cfg.get("reward_temperature", 1.0))
         # what the absorbing state's reward, forever after a termination, is worth on the terminating step
         absorbing = cfg.get("absorbing_reward")
         if absorbing is not None and gamma is None:
@@ -440,6 +456,24 @@ class GwilRewardModel:
     def episode_rewards(self, points: np.ndarray) -> tuple[np.ndarray, float]:
         """`gw_rewards` of one episode's points against the expert trajectory, with this model's settings."""
         return gw_rewards(points, *self.coupling_settings())
+
+    def reference(self) -> np.ndarray | None:
+        """The demonstrations' raw rewards that standardise (`reward_reference: demonstrations`)
+        under the current coupling settings; None: standardised by the imitator's own."""
+        if self.reference_points is None:
+            return None
+        scored = [self.episode_rewards(points) for points in self.reference_points]
+        if self.reference_choice == "nearest":  # the candidates nearest the imitated one
+            scored = sorted(scored, key=lambda rewards_gw: rewards_gw[1])[:self.reference_episodes]
+        return np.concatenate([rewards for rewards, _ in scored])
+
+    def sorted_term_at(self, progress: float) -> SortedStateTerm | None:
+        """The sorted-state term at this share of the budget (its weight ramped, "Sorted states")."""
+        start, end = self.sorted_ramp
+        if self.full_sorted_term is None or end == 0.0:
+            return self.full_sorted_term
+        ramp = 1.0 if progress >= end else max(0.0, (progress - start) / (end - start))
+        return replace(self.full_sorted_term, share=self.full_sorted_term.share * ramp) if ramp > 0 else None
 
     def coupling_settings(self) -> tuple:
         """What `couple` and `gw_rewards` take after the points, as this model sets them."""
@@ -487,6 +521,10 @@ class GwilRewardModel:
         pending = self._pending
         self.standardiser.push(pending["raw"])
         self.carry = pending["open"]
+        term = self.sorted_term_at(progress)
+        if share_of(term) != share_of(self.sorted_term):  # the ramp moved: the demonstrations' reference with it
+            self.sorted_term = term
+            self.standardiser.reference = self.reference()
         if self.unit == "first_rollout" and self.fixed_unit is None:
             self.fixed_unit = total_std(batch["observations"])
         if self.unit == "running":  # the fixed units never read these statistics
@@ -496,7 +534,8 @@ class GwilRewardModel:
         return {"gw_distance": float(np.mean(pending["gw"])), "gw_segments": float(len(pending["gw"])),
                 "gw_imitator_unit": self.state_scale(batch),
                 "gw_raw_reward_mean": float(pending["raw"].mean()),
-                "gw_raw_reward_std": float(self.standardiser.recent.std())}
+                "gw_raw_reward_std": float(self.standardiser.recent.std()),
+                "gw_sorted_share": share_of(self.sorted_term)}
 
 
 def expert_trajectory(ctx: RunContext) -> tuple[np.ndarray, np.ndarray]:

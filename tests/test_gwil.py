@@ -383,6 +383,30 @@ def test_sorted_states_see_the_forward_speed_and_keep_a_permutation_invariant():
     assert term.costs(points[:, [3, 1, 0, 2, 4]]) == pytest.approx(term.costs(points))  # a permutation of the states
 
 
+def test_the_sorted_term_ramps_in_and_the_demonstrations_reference_moves_with_it():
+    """Ramped from 40% to 80% of the budget, the sorted term is off before (rewards exactly GW
+    alone's), at 60% half its weight and from 80% its full weight, each time paying what a model
+    built at that constant weight pays (its demonstrations' reference recomputed with it)."""
+    from algorithms.base import env_settings
+    clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
+    others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
+    batch = _episodes_batch((clean.episodes[1].states[:-1], clean.episodes[1].actions), _standing(clean.episodes[0], 0))
+    defaults = env_settings("gwil.yaml", "hopper")
+
+    def model(**cfg) -> GwilRewardModel:
+        return GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, {**defaults, **cfg},
+                               others, gamma=0.99)
+
+    ramped = model(sorted_state_weight=0.2, sorted_state_ramp_from=0.4, sorted_state_ramp_to=0.8)
+    np.testing.assert_allclose(ramped.rewards(batch), model().rewards(batch), rtol=1e-12)
+    for progress, weight in ((0.3, 0.0), (0.6, 0.1), (0.8, 0.2), (1.0, 0.2)):  # a rollout's rewards: the share
+        assert ramped.update(batch, progress)["gw_sorted_share"] == pytest.approx(weight)  # set after the last
+        constant = model(sorted_state_weight=weight) if weight else model()
+        np.testing.assert_allclose(ramped.rewards(batch), constant.rewards(batch), rtol=1e-12)
+    with pytest.raises(ValueError, match="sorted_state_ramp_from"):
+        model(sorted_state_weight=0.2, sorted_state_ramp_from=0.8, sorted_state_ramp_to=0.4)
+
+
 def test_the_probe_scores_a_saved_policy_the_demonstrations_and_standing(tmp_path):
     """`python -m algorithms.gwil_probe`: a saved policy's episode is stepped in the env (an untrained
     policy falls before 1,000 steps), the six demonstrations earn about the sigmoid's half per
