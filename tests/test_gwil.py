@@ -16,6 +16,8 @@ from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_rewards, gw_step_c
 from datasets.prepare import noisy_demonstrations
 
 CFG = {"max_points": 100, "expert_points": 50, "action_weight": 1.0, "reward_buffer": 20480}
+# the sorted-state term at its weight from the first rollout (gwil.yaml ramps it in)
+CONSTANT_WEIGHT = {"sorted_state_ramp_from": 0.0, "sorted_state_ramp_to": 0.0}
 
 
 @pytest.fixture(scope="module")
@@ -334,10 +336,11 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
     assert all(half_sum > 10 * expert_sum for expert_sum, half_sum, _ in paid["first_rollout"]), paid["first_rollout"]
 
 
-def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...]) -> dict[float, list[float]]:
-    """For each value of a GWIL setting (over gwil.yaml's Hopper defaults): what an expert episode,
-    the same episode with its forward velocity (Hopper's observation 5) centred (a hop in place)
-    and a hold of the first state earn, per 1,000 steps, against demonstration 0."""
+def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...], **fixed) -> dict[float, list[float]]:
+    """For each value of a GWIL setting (over gwil.yaml's Hopper defaults and `fixed`): what an
+    expert episode, the same episode with its forward velocity (Hopper's observation 5) centred (a
+    hop in place) and a hold of the first state earn, per 1,000 steps, against demonstration 0, in
+    a first rollout (where the defaults' ramped sorted-state term is still off)."""
     from algorithms.base import env_settings
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
@@ -347,7 +350,7 @@ def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...]) 
                             _standing(clean.episodes[0], 0))
     paid = {}
     for value in values:
-        cfg = {**env_settings("gwil.yaml", "hopper"), setting: value}
+        cfg = {**env_settings("gwil.yaml", "hopper"), **fixed, setting: value}
         model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
         rewards = model.rewards(batch)
         paid[value] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
@@ -372,7 +375,7 @@ def test_sorted_states_see_the_forward_speed_and_keep_a_permutation_invariant():
     points against themselves are zero on the diagonal, and a permutation of the states' coordinates
     leaves them unchanged."""
     from algorithms.gwil import SortedStateTerm
-    paid = _paid_expert_in_place_and_standing("sorted_state_weight", (0.0, 0.2))
+    paid = _paid_expert_in_place_and_standing("sorted_state_weight", (0.0, 0.2), **CONSTANT_WEIGHT)
     assert paid[0.0][0] == pytest.approx(paid[0.0][1], rel=1e-9), paid  # GW alone: blind to the speed
     expert_sum, in_place_sum, standing_sum = paid[0.2]
     # measured: 507.6 against 412.5 (1.23x) and 26.2
@@ -391,17 +394,17 @@ def test_the_sorted_term_ramps_in_and_the_demonstrations_reference_moves_with_it
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
     batch = _episodes_batch((clean.episodes[1].states[:-1], clean.episodes[1].actions), _standing(clean.episodes[0], 0))
-    defaults = env_settings("gwil.yaml", "hopper")
+    defaults = {**env_settings("gwil.yaml", "hopper"), **CONSTANT_WEIGHT}
 
     def model(**cfg) -> GwilRewardModel:
         return GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, {**defaults, **cfg},
                                others, gamma=0.99)
 
     ramped = model(sorted_state_weight=0.2, sorted_state_ramp_from=0.4, sorted_state_ramp_to=0.8)
-    np.testing.assert_allclose(ramped.rewards(batch), model().rewards(batch), rtol=1e-12)
+    np.testing.assert_allclose(ramped.rewards(batch), model(sorted_state_weight=0.0).rewards(batch), rtol=1e-12)
     for progress, weight in ((0.3, 0.0), (0.6, 0.1), (0.8, 0.2), (1.0, 0.2)):  # a rollout's rewards: the share
         assert ramped.update(batch, progress)["gw_sorted_share"] == pytest.approx(weight)  # set after the last
-        constant = model(sorted_state_weight=weight) if weight else model()
+        constant = model(sorted_state_weight=weight)
         np.testing.assert_allclose(ramped.rewards(batch), constant.rewards(batch), rtol=1e-12)
     with pytest.raises(ValueError, match="sorted_state_ramp_from"):
         model(sorted_state_weight=0.2, sorted_state_ramp_from=0.8, sorted_state_ramp_to=0.4)

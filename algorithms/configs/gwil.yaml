@@ -20,6 +20,13 @@ default:
   reward_reference: demonstrations  # standardise by: imitator (recent imitator steps) | demonstrations (below) [imitator]
   reference_episodes: 3  # demonstrations after the imitated one whose raw rewards standardise (demonstrations)
   reward_buffer: 20480  # raw rewards of this many recent imitator steps standardise a rollout's
+  # session 20 (docs/tuning.md, GWIL): a fused GW term on each state's sorted coordinates, which
+  # sees the forward speed GW's distances cannot, ramped in from 15% to 40% of the budget, so the
+  # early rollouts (where seeds learn to survive) are paid by GW alone and the survivors then by
+  # their speed. Twelve seeds on clean Hopper: none stands (GW alone: 2 of 12), mean 0.42 (0.35)
+  sorted_state_weight: 0.2  # [0: GW alone, the original's]
+  sorted_state_ramp_from: 0.15  # [0]
+  sorted_state_ramp_to: 0.4  # [0: the full weight from the start]
   sac:
     hidden: [256, 256]
     activation: relu
