@@ -8,11 +8,13 @@ compares distances *within* each domain, so it never needs the two state spaces 
 permutation of the state's coordinates (shuffle noise) leaves it exactly unchanged, a general
 matrix does not.
 
-The defaults since session 16 (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every
-variant trained): distances and the imitator's states in the expert trajectory's unit, the reward
-standardised by the demonstrations' own, action weight 0.3. With the
-original's forms (each side's distances by their own maximum, standardised over recent imitator
-steps) and a running imitator unit, GWIL stood still on clean Hopper in 3 of 3 seeds.
+The defaults (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every variant trained):
+since session 16 distances and the imitator's states in the expert trajectory's unit, the reward
+standardised by the demonstrations' own, action weight 0.3; since session 20 the sorted-state
+term below, ramped in from 15% to 40% of the budget. With the original's forms (each side's
+distances by their own maximum, standardised over recent imitator steps) and a running imitator
+unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms in 2 of 12;
+with the ramped term in none of 12.
 
 Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
 the action block by the expert actions' total std sigma_a (both sides act in the same clean action
@@ -53,7 +55,7 @@ permutations keep, so shuffle invariance holds (tests). At mass 0.5 the in-place
 the demonstrations earn instead of more (a step's distance from the start is mostly its joints');
 trained, two seeds of three stand (docs/tuning.md, GWIL).
 
-Sorted states (`sorted_state_weight`, off by default). Another way to see levels: fused GW,
+Sorted states (`sorted_state_weight`, 0.2 by default, ramped in). Another way to see levels: fused GW,
 which adds to GW's structure term a cost between the two sides' points themselves, w <M, T> +
 (1 - w) GW(T). A cost between states of two domains needs a description that the noise keeps;
 each state's coordinates sorted is one for shuffle (a permutation does not change the sorted
@@ -63,10 +65,11 @@ the expert trajectory's own mean and std of that rank, else the joints' large an
 would drown the forward velocity's rank; M_ij is the mean squared difference over ranks.
 Under matrix noise (doubly-stochastic, Normal) sorted values change with the noise, as GW's
 distances do. At w = 0.2 the probe pays six trained policies nearly in order of their speed;
-trained, four seeds of six stand (docs/tuning.md, GWIL). `sorted_state_ramp_from` / `_to` ramp
-w in over training (0 before, linear between, full after; the demonstrations' reference is
-recomputed as w moves), so the early rollouts, in which the defaults' seeds learn to survive,
-are paid by GW alone, and the survivors are then paid by their speed.
+trained at that weight from the start, four seeds of six stand: the term takes away the survival
+pay through which GW alone's seeds learn to live (docs/tuning.md, GWIL). `sorted_state_ramp_from`
+/ `_to` ramp w in over training (0 before, linear between, full after; the demonstrations'
+reference is recomputed as w moves), so the early rollouts, in which seeds learn to survive, are
+paid by GW alone, and the survivors are then paid by their speed: no seed of twelve stands.
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -139,6 +142,9 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
   the rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
   buffer at every sample); mapped through a sigmoid (above). Trained with the original's forms,
   PPO stands still on clean Hopper (docs/tuning.md).
+- deviates (default since session 20): a fused GW term on sorted states, ramped in (above); the
+  original is GW alone (`sorted_state_weight: 0`), which leaves a sixth of the seeds standing on
+  clean Hopper here, since it cannot see a constant forward velocity.
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
   trained on before it ends (above); with SAC every episode is coupled complete.
