@@ -304,7 +304,8 @@ class DomainAdversarialRewardModel:
                       "p_noisy_imitator": p_noisy_i[:k],
                       "p_noisy_expert": torch.sigmoid(self.noise_disc(noise_input(z_e, z_e2))),
                       "p_noisy_anchor": torch.sigmoid(self.noise_disc(noise_input(z_a, z_a2))),
-                      "p_das_sorted": (p_das if p_das is not None else torch.full_like(p_noisy_i, 1 / len(p_noisy_i))).sort(descending=True).values}
+                      "p_das_sorted": (p_das if p_das is not None else torch.full_like(p_noisy_i, 1 / len(p_noisy_i))
+                                       ).sort(descending=True).values}
         self.snapshot_dir.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(self.snapshot_dir / f"round_{self.round:05d}.npz",
                             **{name: a.detach().numpy().astype(np.float32) for name, a in arrays.items()})

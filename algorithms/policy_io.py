@@ -41,7 +41,8 @@ class PolicySnapshot:
             x = torch.as_tensor(np.clip((obs - a["obs_mean"]) / np.sqrt(a["obs_var"] + self.meta["epsilon"]),
                                         -self.meta["clip_obs"], self.meta["clip_obs"])).float()
         elif self.meta["input"] == "standardize":
-            x = (torch.as_tensor(obs, dtype=torch.float32) - torch.as_tensor(a["obs_mean"])) / torch.as_tensor(a["obs_std"])
+            x = ((torch.as_tensor(obs, dtype=torch.float32) - torch.as_tensor(a["obs_mean"]))
+                 / torch.as_tensor(a["obs_std"]))
         else:
             x = torch.as_tensor(obs).float()
         with torch.no_grad():

@@ -207,8 +207,8 @@ class SailRewardModel:
         norm.obs_rms.update(random["observations"])  # the policy's input scale, from its own env
         self.prior = self.prior_actions(self.expert_raw)
         warm_opt = torch.optim.Adam(model.policy.parameters(), lr=self.cfg["model_learning_rate"])
-        self._regress_policy(model, norm.normalize_obs(self.expert_raw.numpy()), self.prior, self.cfg["warm_start_updates"],
-                             coef=1.0, optimizer=warm_opt)
+        self._regress_policy(model, norm.normalize_obs(self.expert_raw.numpy()), self.prior,
+                             self.cfg["warm_start_updates"], coef=1.0, optimizer=warm_opt)
         model.after_update = self.regularise
 
     def regularise(self, model: PPO) -> None:

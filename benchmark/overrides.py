@@ -32,7 +32,8 @@ def parse_overrides(items: list[str] | None) -> Overrides:
         try:
             value = yaml.safe_load(text)
         except yaml.YAMLError:
-            raise UserError(f"--set {item!r}: {text!r} is not a value (a number, true/false, a word or [a, b])") from None
+            raise UserError(f"--set {item!r}: {text!r} is not a value "
+                            "(a number, true/false, a word or [a, b])") from None
         out[key.strip()] = (text, value)
     return out
 
@@ -41,7 +42,8 @@ def check_label(label: str | None) -> str:
     if label is None or label == "":
         return ""
     if not LABEL_PATTERN.fullmatch(label):
-        raise UserError(f"--label {label!r}: use 1-40 letters, digits, '-', '_' or '.', starting with a letter or digit")
+        raise UserError(f"--label {label!r}: use 1-40 letters, digits, '-', '_' or '.', "
+                        "starting with a letter or digit")
     return label
 
 

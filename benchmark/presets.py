@@ -36,7 +36,8 @@ class Preset:
 def presets() -> dict[str, Preset]:
     raw = yaml.safe_load((CONFIG_DIR / "presets.yaml").read_text())
     try:
-        return {name: check_settings(Preset, {"name": name, **rec}, f"presets.yaml, {name}") for name, rec in raw.items()}
+        return {name: check_settings(Preset, {"name": name, **rec}, f"presets.yaml, {name}")
+                for name, rec in raw.items()}
     except ValueError as e:  # an edited presets file: one line, not a traceback
         raise UserError(str(e)) from None
 

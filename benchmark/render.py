@@ -5,8 +5,9 @@ their points (`bench render --env E --noise N`).
 A v5 locomotion observation is the joint positions without the root's x (and y) followed by the
 joint velocities, so a state (noisy or not) is put back with qpos = [0, .., s[:k]], qvel = s[k:].
 A noisy state is a configuration only if its position entries lie within the model's joint
-ranges (with a margin of a tenth of the range: MuJoCo's limits are soft) and its root height (where the env has one) keeps the body off the floor; otherwise it is
-no physical state, and the frame says so instead of drawing it as if it were one.
+ranges (with a margin of a tenth of the range: MuJoCo's limits are soft) and its root height
+(where the env has one) keeps the body off the floor; otherwise it is no physical state, and the
+frame says so instead of drawing it as if it were one.
 """
 from __future__ import annotations
 
@@ -95,7 +96,8 @@ def render_noise(task: Task, noise: str, out: Path, seed: int = 0, per_class: in
             axes[1, k].imshow(noisy_frames[k])
             axes[1, k].set_title("after the noise", fontsize=7)
         else:
-            axes[1, k].text(0.5, 0.5, "no physical state:\n" + problems[k].replace(", ", ",\n").replace(": ", ":\n"), ha="center",
+            why = problems[k].replace(", ", ",\n").replace(": ", ":\n")
+            axes[1, k].text(0.5, 0.5, "no physical state:\n" + why, ha="center",
                             va="center", fontsize=6, wrap=True, transform=axes[1, k].transAxes)
         for ax in axes[:, k]:
             ax.set_xticks([])

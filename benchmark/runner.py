@@ -183,7 +183,8 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
                       forward_velocity=ctx.final["forward_velocity"],
                       stands_still=stands_still(task, ctx.final))
         ctx.log(f"done: final return {result['return_mean']:.1f} +- {result['return_std']:.1f}, forward "
-                f"velocity {result['forward_velocity']:.3f} m/s" + (" (stands still)" if result["stands_still"] else ""))
+                f"velocity {result['forward_velocity']:.3f} m/s"
+                + (" (stands still)" if result["stands_still"] else ""))
     except Exception as e:  # a failed run is a result, not a crash of the sweep
         message = f"{type(e).__name__}: {e}".splitlines()[0]
         result.update(status="failed", error=message)

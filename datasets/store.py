@@ -133,7 +133,8 @@ def download(source: str) -> None:
     try:
         minari.download_dataset(source)
     except Exception as e:  # no network, an unknown id, a server error: Minari raises many types
-        raise UserError(f"could not download Minari dataset {source!r} ({type(e).__name__}: {e})".splitlines()[0]) from None
+        why = f"{type(e).__name__}: {e}".splitlines()[0]
+        raise UserError(f"could not download Minari dataset {source!r} ({why})") from None
 
 
 def dataset_fingerprint(source: str) -> str:
@@ -183,7 +184,8 @@ def load_demonstrations(source: str) -> Demonstrations:
                     bool(ep.truncations[-1]))
             for ep in dataset.iterate_episodes())
     except Exception as e:  # h5py/minari raise many types for a damaged file
-        raise UserError(f"dataset {source!r} at {folder} is unreadable ({type(e).__name__}: {e})".splitlines()[0]) from None
+        why = f"{type(e).__name__}: {e}".splitlines()[0]
+        raise UserError(f"dataset {source!r} at {folder} is unreadable ({why})") from None
     if not episodes:
         raise UserError(f"dataset {source!r} at {folder} holds no episodes")
     provenance.setdefault("source", source)

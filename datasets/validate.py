@@ -44,7 +44,8 @@ def check_npz_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
         _finite(name, arrays[name], where)
     ids = arrays["episode_ids"]
     if ids.ndim != 1 or not np.issubdtype(ids.dtype, np.integer):
-        raise UserError(f"{where}: episode_ids has dtype {ids.dtype} and shape {ids.shape}; expected integers, one per row")
+        raise UserError(f"{where}: episode_ids has dtype {ids.dtype} and shape {ids.shape}; "
+                        "expected integers, one per row")
     starts = np.flatnonzero(np.diff(ids) != 0) + 1
     if len(np.unique(ids)) != len(starts) + 1:
         raise UserError(f"{where}: episode_ids are not contiguous (an episode's rows must be consecutive)")
@@ -69,7 +70,8 @@ def check_demonstrations(demos, task, where: str) -> None:
     env.close()
     for i, ep in enumerate(demos.episodes):
         at = f"{where}: episode {i}"
-        for name, array, dims in (("observations", ep.states, 2), ("actions", ep.actions, 2), ("rewards", ep.rewards, 1)):
+        arrays = (("observations", ep.states, 2), ("actions", ep.actions, 2), ("rewards", ep.rewards, 1))
+        for name, array, dims in arrays:
             _numeric(name, array, at)
             if array.ndim != dims:
                 raise UserError(f"{at}: {name} has shape {array.shape}; expected {dims}-D")

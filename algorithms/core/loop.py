@@ -93,7 +93,8 @@ def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
     """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the budget's end."""
     schedule = ppo_cfg.get("learning_rate_schedule", "constant")
     if schedule not in get_args(LearningRateSchedule):  # a caller that skipped the spec's check
-        raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {', '.join(get_args(LearningRateSchedule))}")
+        valid = ", ".join(get_args(LearningRateSchedule))
+        raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {valid}")
     rate = ppo_cfg["learning_rate"]
     return LinearSchedule(rate, 0.0, 1.0) if schedule == "linear" else rate
 

@@ -136,7 +136,8 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
     machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
     readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.", "",
-              *[f"- {p.relative_to(out)}" for p in written], "", "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
+              *[f"- {p.relative_to(out)}" for p in written], "",
+              "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
     write_text(out / "README.md", "\n".join(readme) + "\n")
     written.append(out / "README.md")
     from benchmark.report.html import index_html

@@ -89,7 +89,8 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
                     marker="o" if len(x) < 4 else None, ms=2)
             ax.fill_between(x, stats["mean"] - stats["std"].fillna(0), stats["mean"] + stats["std"].fillna(0),
                             color=colors[algo], alpha=0.2, lw=0)
-        offline = results.runs[(results.runs.env == env) & (results.runs.noise == noise) & (results.runs.env_steps == 0)]
+        runs_here = results.runs[(results.runs.env == env) & (results.runs.noise == noise)]
+        offline = runs_here[runs_here.env_steps == 0]
         for algo, runs in offline.groupby("algo"):
             ax.axhline(runs.return_mean.mean(), color=colors[algo], ls=":", lw=1, label=f"{algo} (offline, final)")
         expert, standing = tasks()[env].expert_return, tasks()[env].standing_return
@@ -267,8 +268,8 @@ def state_tsne(envs: list[str], out: Path, per_class: int = 300) -> tuple[list[P
     paths, skipped = [], []
     for env in envs:
         try:
-            classes = {("expert (clean)" if n == "none" else n): noisy_demonstrations(env, n, 0).transitions()["observations"]
-                       for n in PAPER_NOISES}
+            classes = {("expert (clean)" if n == "none" else n):
+                       noisy_demonstrations(env, n, 0).transitions()["observations"] for n in PAPER_NOISES}
         except UserError:
             skipped.append(env)
             continue

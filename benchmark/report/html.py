@@ -53,7 +53,8 @@ def markdown_to_html(markdown: str, anchors: frozenset[str] = frozenset()) -> st
 
     def flush_table():
         if table:
-            rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in table if not set(line) <= set("|-: ")]
+            rows = [[c.strip() for c in line.strip().strip("|").split("|")]
+                    for line in table if not set(line) <= set("|-: ")]
             head, body = rows[0], rows[1:]
             cell_table = head[:2] == ["env", "noise"]  # Table 1's grids: each cell links to its runs
 

@@ -83,7 +83,8 @@ def load_results(folders: list[Path]) -> Results:
                             "(`bench run` with the same arguments rewrites it from the run folders)") from None
         missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
         if missing:
-            raise UserError(f"{csv}: runs.csv lacks the columns {', '.join(missing)}; expected the file `bench run` writes")
+            raise UserError(f"{csv}: runs.csv lacks the columns {', '.join(missing)}; "
+                            "expected the file `bench run` writes")
         frame["folder"] = str(folder)
         frames.append(frame)
     runs = pd.concat(frames, ignore_index=True).drop_duplicates("run_id")

@@ -1,8 +1,9 @@
 """Aggregate statistics over a (seeds x tasks) score matrix, rliable-style, as small pure functions.
 
 A task is one (env, noise) cell. Intervals are 95% stratified bootstrap intervals: seeds are
-resampled with replacement within each task, independently. The probability of improvement P(X > Y) averages, over tasks, the probability that a
-random seed of X beats a random seed of Y (ties count one half).
+resampled with replacement within each task, independently. The probability of improvement
+P(X > Y) averages, over tasks, the probability that a random seed of X beats a random seed of Y
+(ties count one half).
 """
 from __future__ import annotations
 
