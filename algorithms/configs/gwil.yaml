@@ -23,9 +23,10 @@ default:
   # session 20 (docs/tuning.md, GWIL): a fused GW term on each state's sorted coordinates, which
   # sees the forward speed GW's distances cannot, ramped in from 15% to 40% of the budget, so the
   # early rollouts (where seeds learn to survive) are paid by GW alone and the survivors then by
-  # their speed. Clean Hopper: none of twelve seeds stands on the Intel Xeon VM (GW alone: 2),
-  # mean 0.42 (0.35); one of six on the AMD EPYC VM. Under matrix noise the term misleads
-  # (Normal: 3 of 3 stand, where GW alone's seeds lunged; docs/reproduction.md, GWIL)
+  # their speed. Clean Hopper, twelve seeds per CPU: Intel Xeon VM none stands (GW alone: 2),
+  # AMD EPYC VM 2 (GW alone: 2); the mean alike (0.38 both). Weak evidence, kept: fewer flags.
+  # Under matrix noise the term misleads (Normal: 3 of 3 stand, where GW alone's seeds lunged;
+  # docs/reproduction.md, GWIL): the first candidate to revisit
   sorted_state_weight: 0.2  # [0: GW alone, the original's]
   sorted_state_ramp_from: 0.15  # [0]
   sorted_state_ramp_to: 0.4  # [0: the full weight from the start]
