@@ -15,7 +15,8 @@ term below, ramped in from 15% to 40% of the budget. With the original's forms (
 distances by their own maximum, standardised over recent imitator steps) and a running imitator
 unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms (GW alone) in 2
 of 12 on the Intel Xeon VM; with the ramped term in none of 12 there and 2 of 12 on the AMD EPYC
-VM, where GW alone also leaves 2 of 12 (over both CPUs 2 of 24 against 4 of 24, the mean alike: weak evidence).
+VM, where GW alone also leaves 2 of 12 (over both CPUs 2 of 24 against 4 of 24, the mean alike:
+weak evidence).
 
 Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
 the action block by the expert actions' total std sigma_a (both sides act in the same clean action
@@ -70,7 +71,8 @@ trained at that weight from the start, four seeds of six stand: the term takes a
 pay through which GW alone's seeds learn to live (docs/tuning.md, GWIL). `sorted_state_ramp_from`
 / `_to` ramp w in over training (0 before, linear between, full after; the demonstrations'
 reference is recomputed as w moves), so the early rollouts, in which seeds learn to survive, are
-paid by GW alone, and the survivors are then paid by their speed (figures above). Under Normal-matrix noise the term misleads (all three seeds stand).
+paid by GW alone, and the survivors are then paid by their speed (figures above). Under
+Normal-matrix noise the term misleads (all three seeds stand).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has

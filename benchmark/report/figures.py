@@ -76,6 +76,7 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
     if online.empty:
         return [], "learning curves: no online runs with a learning curve"
     cells = row_order(zip(online.env, online.noise))
+    offline = results.runs[results.runs.env_steps == 0]  # BC: a final return, no curve
     fig, axes = _grid(len(cells))
     algos = method_order(results.runs.algo)
     colors = {a: f"C{i}" for i, a in enumerate(algos)}
@@ -89,9 +90,7 @@ def learning_curves(results: Results, out: Path) -> tuple[list[Path], str | None
                     marker="o" if len(x) < 4 else None, ms=2)
             ax.fill_between(x, stats["mean"] - stats["std"].fillna(0), stats["mean"] + stats["std"].fillna(0),
                             color=colors[algo], alpha=0.2, lw=0)
-        runs_here = results.runs[(results.runs.env == env) & (results.runs.noise == noise)]
-        offline = runs_here[runs_here.env_steps == 0]
-        for algo, runs in offline.groupby("algo"):
+        for algo, runs in offline[(offline.env == env) & (offline.noise == noise)].groupby("algo"):
             ax.axhline(runs.return_mean.mean(), color=colors[algo], ls=":", lw=1, label=f"{algo} (offline, final)")
         expert, standing = tasks()[env].expert_return, tasks()[env].standing_return
         if expert is not None:
