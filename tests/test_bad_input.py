@@ -137,7 +137,8 @@ def test_the_readmes_noise_syntax_works_in_run(tiny_root, use_root, capsys, tmp_
                  "--dry-run", "--out", str(tmp_path / "s")])
     out, err = capsys.readouterr()
     assert code == 0 and "bench run --dry-run: 2 runs," in out  # two noises: the Gaussian and shuffle
-    assert all(line.startswith("note: this machine") for line in err.strip().splitlines()), err  # at most the price note
+    # at most the price note
+    assert all(line.startswith("note: this machine") for line in err.strip().splitlines()), err
 
 
 def test_huge_seed_counts_are_refused_at_once(refused, tmp_path):

@@ -25,8 +25,9 @@ def test_an_unmeasured_variant_costs_what_its_method_costs():
 
 
 def test_cost_table_from_wall_time():
-    runs = pd.DataFrame({"algo": ["gail", "gail", "bc"], "env": ["hopper"] * 3, "budget_unit": ["env_steps"] * 2 + ["updates"],
-                         "env_steps": [300_000, 200_000, 0], "wall_s": [120.0, 100.0, 60.0]})
+    runs = pd.DataFrame({"algo": ["gail", "gail", "bc"], "env": ["hopper"] * 3,
+                         "budget_unit": ["env_steps"] * 2 + ["updates"], "env_steps": [300_000, 200_000, 0],
+                         "wall_s": [120.0, 100.0, 60.0]})
     table = cost_table(runs)
     assert table.to_dict("records") == [{"algo": "gail", "env": "hopper", "runs": 2, "core_s_per_100k_env_steps": 45.0}]
 

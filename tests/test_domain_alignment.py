@@ -115,7 +115,8 @@ def test_each_noise_disc_step_fits_its_minibatch(m, expected):
     model, imitator = toy_model({"noise_disc_updates": n_disc, "noise_disc_minibatch_size": m,
                                  "policy_updates_per_round": 1, "policy_minibatch_size": 256})
     rows: list[int] = []
-    model.noise_disc.register_forward_hook(lambda module, args, out: rows.append(len(args[0])) if torch.is_grad_enabled() else None)
+    model.noise_disc.register_forward_hook(
+        lambda module, args, out: rows.append(len(args[0])) if torch.is_grad_enabled() else None)
     model.update(imitator, progress=0.5)
     assert rows[:n_disc] == [expected] * n_disc  # then the adversarial pass of G_f's step (6 x 256)
     assert adam_steps(model.opt_noise) == {n_disc}
@@ -177,7 +178,8 @@ def test_at_alpha_zero_d_p_learns_from_the_anchor_alone():
 def test_the_probe_refuses_a_setting_the_model_does_not_have():
     """A mistyped `--set` must not quietly probe the defaults; values are checked as a run's are."""
     assert ALGORITHMS["dida"].reward_model_config("hopper", {"input_scaling": "fixed"})["input_scaling"] == "fixed"
-    with pytest.raises(ValueError, match="--set input_scalng: no such reward-model setting of dida; valid: .*input_scaling"):
+    with pytest.raises(ValueError,
+                       match="--set input_scalng: no such reward-model setting of dida; valid: .*input_scaling"):
         ALGORITHMS["dida"].reward_model_config("hopper", {"input_scalng": "fixed"})
     with pytest.raises(ValueError, match=r"dida.yaml: sar_p is 1.0; expected a number in \(0, 1\)"):
         ALGORITHMS["dida"].reward_model_config("hopper", {"sar_p": 1.0})

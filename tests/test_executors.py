@@ -19,8 +19,8 @@ from benchmark.spec import make_spec
 from benchmark.sweep import run_sweep
 
 GRID = ["--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1", "--preset", "smoke"]
-RUN_KEYS_FAILED = {"run_id", "algo", "label", "config_id", "env", "noise", "seed", "preset", "budget", "budget_unit", "status",
-                   "error", "wall_s"}
+RUN_KEYS_FAILED = {"run_id", "algo", "label", "config_id", "env", "noise", "seed", "preset", "budget", "budget_unit",
+                   "status", "error", "wall_s"}
 
 
 def _specs() -> list:

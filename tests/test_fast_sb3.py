@@ -28,7 +28,8 @@ def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
     return model
 
 
-@pytest.mark.parametrize("overrides", [{}, {"ent_coef": 0.01, "learning_rate_schedule": "linear"}, {"adam_fused": False}])
+@pytest.mark.parametrize("overrides", [{}, {"ent_coef": 0.01, "learning_rate_schedule": "linear"},
+                                       {"adam_fused": False}])
 def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides):
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 4, "n_steps": 64, "batch_size": 32, "n_epochs": 3,
            **overrides}

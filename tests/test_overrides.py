@@ -53,7 +53,8 @@ def test_a_setting_left_at_its_default_can_be_set_and_only_then_enters_the_confi
     assert linear.config["ppo"]["learning_rate_schedule"] == "linear"
     assert linear.overrides == {"ppo.learning_rate_schedule": "linear"} and linear.run_id != plain.run_id
     with pytest.raises(UserError, match="learning_rate_schedule is 'cosine'; valid: constant, linear"):
-        make_spec("dida", "hopper", "shuffle", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
+        make_spec("dida", "hopper", "shuffle", 0, "smoke",
+                  overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
 
 
 @pytest.mark.parametrize("item, fragment", [
@@ -85,7 +86,8 @@ def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
                           (["--set", "ppo.n_epochs=five"], "takes an integer"),
                           (["--set", "ppo.n_epochs"], "expected KEY=VALUE"),
                           (["--set", "ppo.n_envs=0"],  # a type that fits, a value that cannot run
-                           "gail on hopper with --set ppo.n_envs=0: gail.yaml: ppo: n_envs is 0; expected an integer >= 1"),
+                           "gail on hopper with --set ppo.n_envs=0: gail.yaml: ppo: n_envs is 0; "
+                           "expected an integer >= 1"),
                           (["--label", "a b"], "--label 'a b'")]:
         assert_user_error(run_bench(*args, *bad, data_root=tiny_root), fragment)
     assert not out.exists()  # refused before anything was created
@@ -107,7 +109,8 @@ def test_learner_settings_are_checked_when_the_spec_is_made():
         check_settings(LearnerSettings, {"n_epoch": 5}, "ppo.yaml")
     with pytest.raises(UserError, match="gail on hopper with --set ppo.learning_rate_schedule=cosine: gail.yaml: ppo: "
                                         "learning_rate_schedule is 'cosine'; valid: constant, linear"):
-        make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
+        make_spec("gail", "hopper", "none", 0, "smoke",
+                  overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
 
 
 def test_a_per_env_section_may_only_change_existing_settings_keeping_their_types(tmp_path, monkeypatch):

@@ -71,7 +71,8 @@ def test_a_policy_file_that_is_not_weights_is_refused_without_unpickling(tmp_pat
         torch.save({"net.0.weight": _Payload()}, tmp_path / "policy.pt")  # pickled code, not tensors
     else:
         (tmp_path / "policy.pt").write_bytes(content)
-    with pytest.raises(ValueError, match=r"policy.pt: not a weights file this project wrote \((UnpicklingError|RuntimeError)\)"):
+    with pytest.raises(ValueError,
+                       match=r"policy.pt: not a weights file this project wrote \((UnpicklingError|RuntimeError)\)"):
         PolicySnapshot.load(tmp_path)
 
 

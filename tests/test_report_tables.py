@@ -7,8 +7,8 @@ from benchmark.report.tables import cell_table, table1_latex, table1_markdown
 def _runs():
     rows = []
     for seed, (dida, gail) in enumerate([(2000.0, 300.0), (2200.0, 500.0)]):
-        rows += [dict(env="hopper", noise="shuffle", algo="dida", seed=seed, return_mean=dida, normalized_return=dida / 3000),
-                 dict(env="hopper", noise="shuffle", algo="gail", seed=seed, return_mean=gail, normalized_return=gail / 3000)]
+        rows += [dict(env="hopper", noise="shuffle", algo=algo, seed=seed, return_mean=value,
+                      normalized_return=value / 3000) for algo, value in (("dida", dida), ("gail", gail))]
     rows.append(dict(env="hopper", noise="none", algo="gail", seed=0, return_mean=1000.0, normalized_return=0.3))
     return pd.DataFrame(rows)
 

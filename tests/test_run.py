@@ -166,7 +166,8 @@ def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_r
     (["--algo", "dagger", "--env", "hopper"], "unknown algorithm 'dagger'; valid choices: bc"),
     (["--algo", "bc", "--env", "ant"], "unknown env 'ant'"),
     (["--algo", "bc", "--env", "hopper", "--noise", "salt"], "unknown noise 'salt'"),
-    (["--algo", "bc", "--env", "hopper", "--preset", "huge"], "unknown preset 'huge'; valid choices: paper, quick, smoke"),
+    (["--algo", "bc", "--env", "hopper", "--preset", "huge"],
+     "unknown preset 'huge'; valid choices: paper, quick, smoke"),
     (["--suite", "table9"], "unknown suite 'table9'"),
     (["--algo", "bc", "--env", "hopper", "--seeds", "0"], "--seeds must be between 1 and 1000"),
     (["--algo", "bc", "--env", "hopper", "--workers", "0"], "--workers must be at least 1"),
@@ -245,7 +246,8 @@ def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_
     assert "core-hours" in last and len(lines) == 10
     # each method priced from its own measured whole-run cost (benchmark/configs/costs.yaml)
     from benchmark.costs import core_seconds
-    gail_h, bc_h = 4 * core_seconds("gail", 300_000, "env_steps") / 3600, 4 * core_seconds("bc", 20_000, "updates") / 3600
+    gail_h = 4 * core_seconds("gail", 300_000, "env_steps") / 3600
+    bc_h = 4 * core_seconds("bc", 20_000, "updates") / 3600
     assert lines[-2] == f"  per method: bc {bc_h:.1f} core-h, gail {gail_h:.1f} core-h"
     assert f"about {gail_h + bc_h:.1f} core-hours" in last
     assert not out.exists()

@@ -103,8 +103,10 @@ def test_a_value_outside_its_range_fails_when_the_spec_is_made(algo, item, messa
 
 
 def test_values_at_the_ends_of_their_ranges_are_taken():
-    assert make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.gamma=1"])).config["ppo"]["gamma"] == 1.0
-    spec = make_spec("dida", "hopper", "none", 0, "smoke", overrides=parse_overrides(["noise_disc_updates=0", "lambda0=0"]))
+    spec = make_spec("gail", "hopper", "none", 0, "smoke", overrides=parse_overrides(["ppo.gamma=1"]))
+    assert spec.config["ppo"]["gamma"] == 1.0
+    spec = make_spec("dida", "hopper", "none", 0, "smoke",
+                     overrides=parse_overrides(["noise_disc_updates=0", "lambda0=0"]))
     assert (spec.config["noise_disc_updates"], spec.config["lambda0"]) == (0, 0.0)
     spec = make_spec("gwil-sac", "hopper", "none", 0, "smoke", overrides=parse_overrides(["sac.ent_coef=0.1"]))
     assert spec.config["sac"]["ent_coef"] == 0.1  # a number where the file has the word "auto"

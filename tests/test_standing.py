@@ -62,7 +62,8 @@ def test_standing_cells_are_marked_and_never_bold():
                       normalized_return=0.47, stands_still=False)]
     md = table1_markdown(cell_table(pd.DataFrame(rows)))
     first = md.split("## Normalised")[0]
-    assert "| gaussian (mu=0, sigma=0.1) | 2000.5 ± 0.5 †2/2 | 1600.0 ± 0.0 | **1700.0 ± 0.0** |" in first  # dida, sail, gail
+    # dida, sail, gail
+    assert "| gaussian (mu=0, sigma=0.1) | 2000.5 ± 0.5 †2/2 | 1600.0 ± 0.0 | **1700.0 ± 0.0** |" in first
     paper = md.split("## The paper's Table 1")[1].split("## Ours minus")[0]
     assert "1021.5 ± 0.3 †" in paper and "**1021.5" not in paper
 
