@@ -10,13 +10,12 @@ matrix does not.
 
 The defaults (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every variant trained):
 since session 16 distances and the imitator's states in the expert trajectory's unit, the reward
-standardised by the demonstrations' own, action weight 0.3; since session 20 the sorted-state
-term below, ramped in from 15% to 40% of the budget. With the original's forms (each side's
+standardised by the demonstrations' own, action weight 0.3. With the original's forms (each side's
 distances by their own maximum, standardised over recent imitator steps) and a running imitator
-unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms (GW alone) in 2
-of 12 on the Intel Xeon VM; with the ramped term in none of 12 there and 2 of 12 on the AMD EPYC
-VM, where GW alone also leaves 2 of 12 (over both CPUs 2 of 24 against 4 of 24, the mean alike:
-weak evidence).
+unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms in 2 of 12 on
+each of the two VMs. The sorted-state term below, ramped in, was the default in sessions 20-21
+and is off again: over 39 Hopper seed-runs each it left as many standing (12 against 11) and a
+lower mean (0.35 against 0.37), more under noise on the same CPU (10 of 15 against 7).
 
 Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
 the action block by the expert actions' total std sigma_a (both sides act in the same clean action
@@ -57,7 +56,7 @@ permutations keep, so shuffle invariance holds (tests). At mass 0.5 the in-place
 the demonstrations earn instead of more (a step's distance from the start is mostly its joints');
 trained, two seeds of three stand (docs/tuning.md, GWIL).
 
-Sorted states (`sorted_state_weight`, 0.2 by default, ramped in). Another way to see levels: fused GW,
+Sorted states (`sorted_state_weight`, off by default). Another way to see levels: fused GW,
 which adds to GW's structure term a cost between the two sides' points themselves, w <M, T> +
 (1 - w) GW(T). A cost between states of two domains needs a description that the noise keeps;
 each state's coordinates sorted is one for shuffle (a permutation does not change the sorted
@@ -71,8 +70,9 @@ trained at that weight from the start, four seeds of six stand: the term takes a
 pay through which GW alone's seeds learn to live (docs/tuning.md, GWIL). `sorted_state_ramp_from`
 / `_to` ramp w in over training (0 before, linear between, full after; the demonstrations'
 reference is recomputed as w moves), so the early rollouts, in which seeds learn to survive, are
-paid by GW alone, and the survivors are then paid by their speed (figures above). Under
-Normal-matrix noise the term misleads (all three seeds stand).
+paid by GW alone, and the survivors are then paid by their speed. Under Normal-matrix noise the
+term misleads (all three seeds stand as it comes in), and over both VMs it did not beat GW alone
+(above).
 
 Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
 which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
@@ -145,9 +145,9 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
   the rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
   buffer at every sample); mapped through a sigmoid (above). Trained with the original's forms,
   PPO stands still on clean Hopper (docs/tuning.md).
-- deviates (default since session 20): a fused GW term on sorted states, ramped in (above); the
-  original is GW alone (`sorted_state_weight: 0`), which leaves a sixth of the seeds standing on
-  clean Hopper here, since it cannot see a constant forward velocity.
+- follows, since session 22: GW alone (`sorted_state_weight: 0`; the sorted term, ramped in, was
+  the default in sessions 20-21 and did not earn its place, above). It leaves a sixth of the
+  seeds standing on clean Hopper here, since it cannot see a constant forward velocity.
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
   trained on before it ends (above); with SAC every episode is coupled complete.

@@ -16,7 +16,7 @@ from algorithms.gwil import (GwilRewardModel, gw_coupling, gw_rewards, gw_step_c
 from datasets.prepare import noisy_demonstrations
 
 CFG = {"max_points": 100, "expert_points": 50, "action_weight": 1.0, "reward_buffer": 20480}
-# the sorted-state term at its weight from the first rollout (gwil.yaml ramps it in)
+# the sorted-state term at its weight from the first rollout (its ramp, when one is set, off)
 CONSTANT_WEIGHT = {"sorted_state_ramp_from": 0.0, "sorted_state_ramp_to": 0.0}
 
 

@@ -20,16 +20,17 @@ default:
   reward_reference: demonstrations  # standardise by: imitator (recent imitator steps) | demonstrations (below) [imitator]
   reference_episodes: 3  # demonstrations after the imitated one whose raw rewards standardise (demonstrations)
   reward_buffer: 20480  # raw rewards of this many recent imitator steps standardise a rollout's
-  # session 20 (docs/tuning.md, GWIL): a fused GW term on each state's sorted coordinates, which
-  # sees the forward speed GW's distances cannot, ramped in from 15% to 40% of the budget, so the
-  # early rollouts (where seeds learn to survive) are paid by GW alone and the survivors then by
-  # their speed. Clean Hopper, twelve seeds per CPU: Intel Xeon VM none stands (GW alone: 2),
-  # AMD EPYC VM 2 (GW alone: 2); the mean alike (0.38 both). Weak evidence, kept: fewer flags.
-  # Under matrix noise the term misleads (Normal: 3 of 3 stand, where GW alone's seeds lunged;
-  # docs/reproduction.md, GWIL): the first candidate to revisit
-  sorted_state_weight: 0.2  # [0: GW alone, the original's]
-  sorted_state_ramp_from: 0.15  # [0]
-  sorted_state_ramp_to: 0.4  # [0: the full weight from the start]
+  # the sorted-state term (fused GW on each state's sorted coordinates, which sees the forward speed
+  # GW's distances cannot; algorithms/gwil.py, "Sorted states"), ramped in over training, was the
+  # default in sessions 20-21 and is off again since session 22 (docs/tuning.md, GWIL): on one CPU
+  # (AMD EPYC VM) it left Hopper's seeds standing as often on clean demonstrations (2 of 12, GW
+  # alone 2) and more often under noise (10 of 15 against 7, mean 0.31 against 0.37); over both
+  # VMs' clean seeds 2 of 24 against 4, the mean alike. A deviation from the original has to earn
+  # its place; this one did not. Selectable: --set sorted_state_weight=0.2
+  # --set sorted_state_ramp_from=0.15 --set sorted_state_ramp_to=0.4
+  sorted_state_weight: 0.0  # [0.2 in sessions 20-21]
+  sorted_state_ramp_from: 0.0  # [0.15]
+  sorted_state_ramp_to: 0.0  # [0.4]
   sac:
     hidden: [256, 256]
     activation: relu
