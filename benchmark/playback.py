@@ -15,7 +15,7 @@ from benchmark.evaluation import evaluate
 from benchmark.runner import FINAL_EVAL_SEED
 from benchmark.store import CONFIG
 from datasets import rollout
-from datasets.errors import UserError
+from datasets.errors import UserError, exception_line
 from datasets.tasks import get_task
 
 
@@ -30,7 +30,7 @@ def load_run(run_dir: Path) -> tuple[dict[str, Any], PolicySnapshot]:
         spec = json.loads(config.read_text())["spec"]
         return spec, PolicySnapshot.load(run_dir)
     except (OSError, ValueError, KeyError, RuntimeError) as e:
-        raise UserError(f"{run_dir}: unreadable run or policy ({type(e).__name__}: {e})".splitlines()[0]) from None
+        raise UserError(f"{run_dir}: unreadable run or policy ({exception_line(e)})") from None
 
 
 def evaluate_saved_policy(run_dir: Path, episodes: int | None = None) -> tuple[dict[str, float], dict[str, Any]]:

@@ -28,7 +28,7 @@ from benchmark.spec import RunSpec
 from benchmark.standing import stands_still
 from benchmark.store import CONFIG, METRICS, RESULT, base_result, publish_run, run_config, run_dir, staging_folder
 from datasets.atomic import write_json
-from datasets.errors import NonFiniteError
+from datasets.errors import NonFiniteError, exception_line
 from datasets.prepare import noisy_demonstrations
 from datasets.tasks import get_task
 
@@ -186,7 +186,7 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
                 f"velocity {result['forward_velocity']:.3f} m/s"
                 + (" (stands still)" if result["stands_still"] else ""))
     except Exception as e:  # a failed run is a result, not a crash of the sweep
-        message = f"{type(e).__name__}: {e}".splitlines()[0]
+        message = exception_line(e)
         result.update(status="failed", error=message)
         (staging / "log.txt").open("a").write(traceback.format_exc())
     finally:

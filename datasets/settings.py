@@ -3,11 +3,11 @@
 Used by every layer (the algorithms' settings files, the task registry, the presets, the experts'
 settings), so it sits at the bottom, beside the errors. The YAML files stay the source (their
 resolved dicts are what a run id hashes and `config.json` records, so committed run ids do not
-move); each file's dataclass says which keys it must have and
-of which type. `check_settings` turns a resolved dict into that dataclass or fails with one line
-naming the file, the key and the valid choices: an unknown, missing or ill-typed key, a value
-outside a `Literal`'s choices, or a number outside its `Range` (`PositiveInt`, `Probability`, ...:
-a batch of 0 rows, a discount of 1.5), fails before any run starts instead of as N failed runs.
+move); each file's dataclass says which keys it must have and of which type. `check_settings`
+turns a resolved dict into that dataclass or fails with one line naming the file, the key and the
+valid choices: an unknown, missing or ill-typed key, a value outside a `Literal`'s choices, or a
+number outside its `Range` (`PositiveInt`, `Probability`, ...: a batch of 0 rows, a discount of
+1.5), fails before any run starts instead of as N failed runs.
 """
 from __future__ import annotations
 

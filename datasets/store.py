@@ -18,7 +18,7 @@ import numpy as np
 
 from datasets.atomic import write_json
 from datasets.demos import Demonstrations, Episode, from_npz
-from datasets.errors import UserError
+from datasets.errors import UserError, exception_line
 from datasets.paths import data_root
 from datasets.tasks import get_task
 from datasets.versions import git_commit, package_versions
@@ -133,8 +133,7 @@ def download(source: str) -> None:
     try:
         minari.download_dataset(source)
     except Exception as e:  # no network, an unknown id, a server error: Minari raises many types
-        why = f"{type(e).__name__}: {e}".splitlines()[0]
-        raise UserError(f"could not download Minari dataset {source!r} ({why})") from None
+        raise UserError(f"could not download Minari dataset {source!r} ({exception_line(e)})") from None
 
 
 def dataset_fingerprint(source: str) -> str:
@@ -184,8 +183,7 @@ def load_demonstrations(source: str) -> Demonstrations:
                     bool(ep.truncations[-1]))
             for ep in dataset.iterate_episodes())
     except Exception as e:  # h5py/minari raise many types for a damaged file
-        why = f"{type(e).__name__}: {e}".splitlines()[0]
-        raise UserError(f"dataset {source!r} at {folder} is unreadable ({why})") from None
+        raise UserError(f"dataset {source!r} at {folder} is unreadable ({exception_line(e)})") from None
     if not episodes:
         raise UserError(f"dataset {source!r} at {folder} holds no episodes")
     provenance.setdefault("source", source)
