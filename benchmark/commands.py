@@ -48,7 +48,8 @@ def add_commands(sub) -> None:
     p.add_argument("--algo", required=True, help="names, comma-separated, or all")
     p.add_argument("--env", default="hopper")
     p.add_argument("--steps", type=int, help="env steps per measurement (default 20480; 100000 with --whole-run)")
-    p.add_argument("--repeats", type=int, default=3, help="interleaved rounds; the median is reported")
+    p.add_argument("--repeats", type=int, help="interleaved rounds; the median is reported (default 3; 1 with "
+                   "--whole-run, where a speed-up is then the median of the rounds' own ratios)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--whole-run", action="store_true",
                    help="time complete runs (training, reward model, evaluation at --preset's protocol); "
@@ -134,6 +135,8 @@ def cmd_perf(args) -> int:
     if offline and not args.whole_run:
         raise UserError(f"bench perf compares env-step throughput; {', '.join(offline)} is offline "
                         "(it takes no env steps)")
+    if args.repeats is None:
+        args.repeats = 1 if args.whole_run else 3
     if args.repeats < 1:
         raise UserError(f"--repeats must be at least 1, got {args.repeats}")
     for attr, flag in (("baseline", "--baseline"), ("save_costs", "--save-costs"), ("overrides", "--set")):
@@ -168,7 +171,8 @@ def _whole_run_report(args, algos: list[str]) -> int:
     canonical_noise(args.noise)
     overrides = parse_overrides(args.overrides)
     check_algorithm_overrides(algos, get_task(args.env).name, overrides, "bench perf")
-    rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline, overrides)
+    rows = measure_whole_runs(algos, args.env, args.noise, args.steps, preset.name, args.baseline, overrides,
+                              args.repeats)
     if args.save_costs:
         import yaml
 
@@ -184,7 +188,8 @@ def _whole_run_report(args, algos: list[str]) -> int:
     changed = "".join(f", --set {key}={text}" for key, (text, _) in overrides.items())
     print(f"bench perf --whole-run: {args.env}, noise {args.noise}, {args.steps:,} env steps per run with "
           f"{preset.name}'s evaluation ({preset.evaluations} x {preset.eval_episodes} episodes, final "
-          f"{preset.final_eval_episodes}){changed}; {machine()}")
+          f"{preset.final_eval_episodes}){changed}"
+          f"{f'; median of {args.repeats} interleaved rounds' if args.repeats > 1 else ''}; {machine()}")
     print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} "
           f"{'speed-up':>9} {'x ppo':>7} {'reward model s':>15} {'eval s':>7} {'speed-up w/o RM':>16}")
     for name, row in rows.items():
@@ -203,6 +208,10 @@ def _whole_run_report(args, algos: list[str]) -> int:
               f"{row['evaluation_s']:>7.1f} {outside:>16}")
     if overrides:
         print("  speed-up: over the previous setting (@baseline); in the [set] rows, over the defaults")
+    for name, row in rows.items():
+        if "speedup_samples" in row:
+            print(f"  {name}: speed-up per round {', '.join(f'{r:.2f}x' for r in row['speedup_samples'])}; "
+                  f"wall s per round {', '.join(f'{w:.1f}' for w in row['wall_s_samples'])}")
     return 0
 
 

@@ -149,39 +149,73 @@ def warm_up(env: str) -> None:
 
 
 def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, preset: str,
-                       baseline: bool, overrides: Overrides | None = None) -> dict[str, dict[str, float]]:
+                       baseline: bool, overrides: Overrides | None = None,
+                       repeats: int = 1) -> dict[str, dict[str, float]]:
     """Per method (and per method under the previous setting, and with `overrides`, `--set`, as
     `<algo>[set]` with its speed-up over the defaults beside them): wall seconds, budget units per
     core-second, ratio to the raw env, core-seconds per 100k env steps (per 1k updates offline),
     the seconds spent in the reward model and in evaluation, and the speed-up over the baseline,
     whole and without the reward model's seconds (which the learner setting does not change, so
-    they bound a method's whole-run speed-up: docs/tuning.md)."""
+    they bound a method's whole-run speed-up: docs/tuning.md).
+
+    With `repeats` > 1 every run is timed once per round, the rounds interleaved (each round runs
+    the rows in the order opposite to the round before, so a machine that drifts during the call
+    charges old and new settings alike): each figure is the median over the rounds, and a speed-up
+    is the median of the rounds' own ratios (the two runs of a ratio are neighbours in time),
+    with each round's value in `*_samples`."""
     torch.set_num_threads(1)
     warm_up(env)
-    raw = raw_env_steps_per_s(env, 20_000)
-    rows: dict[str, dict[str, float]] = {"env_random_actions": {"steps_per_s": raw, "ratio_to_env": 1.0}}
+    plan: list[tuple[str, str, bool, Overrides | None]] = []  # (row, algo, previous setting, --set)
     for algo in algos:
+        plan.append((algo, algo, False, None))
+        if baseline and not get_algorithm(algo).offline:
+            plan.append((algo + "@baseline", algo, True, None))
+        if overrides and make_spec(algo, env, noise, 0, preset, overrides=overrides).overrides:
+            plan.append((algo + "[set]", algo, False, overrides))  # only where a key is one of the method's settings
+    raws: list[float] = []
+    timed: dict[str, list[tuple[float, dict[str, float]]]] = {name: [] for name, *_ in plan}
+    for round_index in range(repeats):
+        raws.append(raw_env_steps_per_s(env, 20_000))
+        for name, algo, previous, changed in (plan if round_index % 2 == 0 else plan[::-1]):
+            steps_or_preset = None if get_algorithm(algo).offline else steps
+            timed[name].append(whole_run_seconds(algo, env, noise, steps_or_preset, preset, previous, changed))
+    raw = float(np.median(raws))
+    rows: dict[str, dict[str, float]] = {"env_random_actions": {"steps_per_s": raw, "ratio_to_env": 1.0}}
+    if repeats > 1:
+        rows["env_random_actions"]["steps_per_s_samples"] = [round(x) for x in raws]
+    median = lambda values: float(np.median(values))
+    for name, algo, _, _ in plan:
         offline = get_algorithm(algo).offline
         budget = get_preset(preset).offline_updates if offline else steps
-        settings = [("", False, None)] + ([("@baseline", True, None)] if baseline and not offline else [])
-        if overrides and make_spec(algo, env, noise, 0, preset, overrides=overrides).overrides:
-            settings.append(("[set]", False, overrides))  # only where a key is one of the method's settings
-        for suffix, previous, changed in settings:
-            wall, split = whole_run_seconds(algo, env, noise, None if offline else steps, preset, previous, changed)
-            row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps",
-                   "reward_model_s": split.get("reward_model", 0.0), "evaluation_s": split.get("evaluation", 0.0)}
-            if offline:
-                row["core_s_per_1k_updates"] = wall * 1_000 / budget
-            else:
-                row.update(ratio_to_env=budget / wall / raw, core_s_per_100k=wall * 100_000 / budget)
-            rows[algo + suffix] = row
-        if baseline and not offline:
-            new, old = rows[algo], rows[algo + "@baseline"]
-            new["speedup"] = old["wall_s"] / new["wall_s"]
-            new["speedup_outside_reward_model"] = ((old["wall_s"] - old["reward_model_s"])
-                                                   / (new["wall_s"] - new["reward_model_s"]))
+        walls = [wall for wall, _ in timed[name]]
+        wall = median(walls)
+        row = {"wall_s": wall, "steps_per_s": budget / wall, "unit": "updates" if offline else "env_steps",
+               "reward_model_s": median([split.get("reward_model", 0.0) for _, split in timed[name]]),
+               "evaluation_s": median([split.get("evaluation", 0.0) for _, split in timed[name]])}
+        if repeats > 1:
+            row["wall_s_samples"] = [round(w, 1) for w in walls]
+        if offline:
+            row["core_s_per_1k_updates"] = wall * 1_000 / budget
+        else:
+            row.update(ratio_to_env=budget / wall / raw, core_s_per_100k=wall * 100_000 / budget)
+        rows[name] = row
+
+    def per_round(numerator: str, denominator: str, outside_reward_model: bool = False) -> list[float]:
+        seconds = lambda wall, split: wall - (split.get("reward_model", 0.0) if outside_reward_model else 0.0)
+        return [seconds(*old) / seconds(*new) for old, new in zip(timed[numerator], timed[denominator])]
+
+    for algo in algos:
+        if algo + "@baseline" in rows:
+            ratios = per_round(algo + "@baseline", algo)
+            rows[algo]["speedup"] = median(ratios)
+            rows[algo]["speedup_outside_reward_model"] = median(per_round(algo + "@baseline", algo, True))
+            if repeats > 1:
+                rows[algo]["speedup_samples"] = [round(r, 3) for r in ratios]
         if algo + "[set]" in rows:
-            rows[algo + "[set]"]["speedup_over_defaults"] = rows[algo]["wall_s"] / rows[algo + "[set]"]["wall_s"]
+            ratios = per_round(algo, algo + "[set]")
+            rows[algo + "[set]"]["speedup_over_defaults"] = median(ratios)
+            if repeats > 1:
+                rows[algo + "[set]"]["speedup_samples"] = [round(r, 3) for r in ratios]
     if "ppo" in rows:  # PPO on the true reward through the core: the whole-run bare-PPO reference
         for name, row in rows.items():
             if row.get("unit") == "env_steps":

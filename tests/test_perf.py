@@ -1,6 +1,8 @@
 """`bench perf --json`: one object, every row measured, ratios to bare PPO."""
 import json
 
+import numpy as np
+
 from tests.conftest import assert_user_error, run_bench
 
 
@@ -71,3 +73,29 @@ def test_perf_set_bad_input(tiny_root):
                                 data_root=tiny_root), "--save-costs records the default settings' costs")
     assert_user_error(run_bench("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1", data_root=tiny_root),
                       "--set lambda0: no such setting of gail")
+
+
+def test_whole_run_repeats_interleave_rounds_and_take_medians(monkeypatch):
+    """Each round times every row, in the opposite order to the round before; a row's figures are
+    the rounds' medians and a speed-up is the median of the rounds' own old / new ratios."""
+    from benchmark import perf
+    walls = {("gail", False): [10.0, 30.0, 12.0], ("gail", True): [31.0, 60.0, 33.0]}
+    order = []
+
+    def fake_whole_run_seconds(algo, env, noise, steps, preset, baseline, overrides=None):
+        order.append(baseline)
+        wall = walls[(algo, baseline)].pop(0)
+        return wall, {"reward_model": 1.0, "evaluation": 2.0}
+
+    monkeypatch.setattr(perf, "whole_run_seconds", fake_whole_run_seconds)
+    monkeypatch.setattr(perf, "warm_up", lambda env: None)
+    raws = iter([900.0, 1000.0, 1100.0])
+    monkeypatch.setattr(perf, "raw_env_steps_per_s", lambda env, steps: next(raws))
+    rows = perf.measure_whole_runs(["gail"], "hopper", "none", 1000, "smoke", True, repeats=3)
+    assert order == [False, True, True, False, False, True]
+    new, old = rows["gail"], rows["gail@baseline"]
+    assert new["wall_s"] == 12.0 and old["wall_s"] == 33.0 and new["wall_s_samples"] == [10.0, 30.0, 12.0]
+    assert new["speedup_samples"] == [3.1, 2.0, 2.75] and new["speedup"] == 2.75  # not 33 / 12
+    assert new["speedup_outside_reward_model"] == np.median([30 / 9, 59 / 29, 32 / 11])
+    assert rows["env_random_actions"]["steps_per_s"] == 1000.0
+    assert new["ratio_to_env"] == 1000 / 12.0 / 1000.0
