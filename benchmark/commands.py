@@ -191,7 +191,8 @@ def _whole_run_report(args, algos: list[str]) -> int:
           f"{preset.final_eval_episodes}){changed}"
           f"{f'; median of {args.repeats} interleaved rounds' if args.repeats > 1 else ''}; {machine()}")
     print(f"  {'':<22} {'wall s':>8} {'env steps/core-s':>17} {'x raw env':>10} {'core-s/100k':>12} "
-          f"{'speed-up':>9} {'x ppo':>7} {'reward model s':>15} {'eval s':>7} {'speed-up w/o RM':>16}")
+          f"{'speed-up':>9} {'x ppo':>7} {'reward model s':>15} {'eval s':>7} {'speed-up w/o RM':>16} "
+          f"{'cost x GAIL':>12}")
     for name, row in rows.items():
         if name == "env_random_actions":
             print(f"  {name:<22} {'':>8} {row['steps_per_s']:>17.0f} {1.0:>10.3f}")
@@ -203,9 +204,10 @@ def _whole_run_report(args, algos: list[str]) -> int:
         speedup = next((f"{row[k]:.2f}x" for k in ("speedup", "speedup_over_defaults") if k in row), "")
         to_ppo = f"{row['ratio_to_ppo']:.2f}" if "ratio_to_ppo" in row else ""
         outside = f"{row['speedup_outside_reward_model']:.2f}x" if "speedup_outside_reward_model" in row else ""
+        to_gail = f"{row['cost_x_gail']:.2f}" if "cost_x_gail" in row else ""
         print(f"  {name:<22} {row['wall_s']:>8.1f} {row['steps_per_s']:>17.0f} {row['ratio_to_env']:>10.3f} "
               f"{row['core_s_per_100k']:>12.0f} {speedup:>9} {to_ppo:>7} {row['reward_model_s']:>15.1f} "
-              f"{row['evaluation_s']:>7.1f} {outside:>16}")
+              f"{row['evaluation_s']:>7.1f} {outside:>16} {to_gail:>12}")
     if overrides:
         print("  speed-up: over the previous setting (@baseline); in the [set] rows, over the defaults")
     for name, row in rows.items():

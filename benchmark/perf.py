@@ -162,7 +162,9 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
     the rows in the order opposite to the round before, so a machine that drifts during the call
     charges old and new settings alike): each figure is the median over the rounds, and a speed-up
     is the median of the rounds' own ratios (the two runs of a ratio are neighbours in time),
-    with each round's value in `*_samples`."""
+    with each round's value in `*_samples`. Where GAIL is measured, every online row's cost as a
+    multiple of GAIL's (`cost_x_gail`, the median of the rounds' ratios; a baseline row against
+    GAIL's baseline)."""
     torch.set_num_threads(1)
     warm_up(env)
     plan: list[tuple[str, str, bool, Overrides | None]] = []  # (row, algo, previous setting, --set)
@@ -221,6 +223,12 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
             if row.get("unit") == "env_steps":
                 reference = rows["ppo@baseline" if name.endswith("@baseline") and "ppo@baseline" in rows else "ppo"]
                 row["ratio_to_ppo"] = row["steps_per_s"] / reference["steps_per_s"]
+    if "gail" in rows:  # issue 14's yardstick for SAIL and GWIL: a run's cost as a multiple of GAIL's
+        for name, row in rows.items():
+            reference = "gail@baseline" if name.endswith("@baseline") else "gail"
+            if row.get("unit") == "env_steps" and reference in rows:
+                row["cost_x_gail"] = median([wall / gail_wall for (wall, _), (gail_wall, _)
+                                             in zip(timed[name], timed[reference])])
     return rows
 
 

@@ -79,11 +79,12 @@ def test_whole_run_repeats_interleave_rounds_and_take_medians(monkeypatch):
     """Each round times every row, in the opposite order to the round before; a row's figures are
     the rounds' medians and a speed-up is the median of the rounds' own old / new ratios."""
     from benchmark import perf
-    walls = {("gail", False): [10.0, 30.0, 12.0], ("gail", True): [31.0, 60.0, 33.0]}
+    walls = {("gail", False): [10.0, 30.0, 12.0], ("gail", True): [31.0, 60.0, 33.0],
+             ("sail", False): [20.0, 30.0, 12.0], ("sail", True): [31.0, 90.0, 66.0]}
     order = []
 
     def fake_whole_run_seconds(algo, env, noise, steps, preset, baseline, overrides=None):
-        order.append(baseline)
+        order.append((algo, baseline))
         wall = walls[(algo, baseline)].pop(0)
         return wall, {"reward_model": 1.0, "evaluation": 2.0}
 
@@ -91,11 +92,15 @@ def test_whole_run_repeats_interleave_rounds_and_take_medians(monkeypatch):
     monkeypatch.setattr(perf, "warm_up", lambda env: None)
     raws = iter([900.0, 1000.0, 1100.0])
     monkeypatch.setattr(perf, "raw_env_steps_per_s", lambda env, steps: next(raws))
-    rows = perf.measure_whole_runs(["gail"], "hopper", "none", 1000, "smoke", True, repeats=3)
-    assert order == [False, True, True, False, False, True]
+    rows = perf.measure_whole_runs(["gail", "sail"], "hopper", "none", 1000, "smoke", True, repeats=3)
+    one_round = [("gail", False), ("gail", True), ("sail", False), ("sail", True)]
+    assert order == one_round + one_round[::-1] + one_round
     new, old = rows["gail"], rows["gail@baseline"]
     assert new["wall_s"] == 12.0 and old["wall_s"] == 33.0 and new["wall_s_samples"] == [10.0, 30.0, 12.0]
     assert new["speedup_samples"] == [3.1, 2.0, 2.75] and new["speedup"] == 2.75  # not 33 / 12
     assert new["speedup_outside_reward_model"] == np.median([30 / 9, 59 / 29, 32 / 11])
     assert rows["env_random_actions"]["steps_per_s"] == 1000.0
     assert new["ratio_to_env"] == 1000 / 12.0 / 1000.0
+    # SAIL's cost over GAIL's per round: 2, 1, 1; their baselines': 1, 1.5, 2
+    assert rows["sail"]["cost_x_gail"] == 1.0 and rows["sail@baseline"]["cost_x_gail"] == 1.5
+    assert new["cost_x_gail"] == 1.0 and "speedup_samples" in rows["sail"]
