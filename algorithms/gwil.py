@@ -12,10 +12,11 @@ The defaults (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every va
 since session 16 distances and the imitator's states in the expert trajectory's unit, the reward
 standardised by the demonstrations' own, action weight 0.3. With the original's forms (each side's
 distances by their own maximum, standardised over recent imitator steps) and a running imitator
-unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms in 2 of 12 on
-each of the two VMs. The sorted-state term below, ramped in, was the default in sessions 20-21
-and is off again: over 39 Hopper seed-runs each it left as many standing (12 against 11) and a
-lower mean (0.35 against 0.37), more under noise on the same CPU (10 of 15 against 7).
+unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms in 3 of 12 on
+each of the two VMs (2 under the stand-still flag's first living bar). The sorted-state term
+below, ramped in, was the default in sessions 20-21 and is off again: over 39 Hopper seed-runs
+each it left as many standing (12 against 13) and a lower mean (0.35 against 0.37), more under
+noise on the same CPU (10 of 15 against 7).
 
 Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
 the action block by the expert actions' total std sigma_a (both sides act in the same clean action

@@ -6,9 +6,15 @@ exactly that. Each env's reference is measured, not assumed: a hold-the-start-po
 (`standing_pose` in `datasets/configs/tasks.yaml`) is the standing policy, and its return and forward
 velocity are stored beside the random policy's (`bench references --env NAME` remeasures them).
 
-A run *stands still* when its final policy lives (mean episode length >= 90% of the horizon) but
+A run *stands still* when its final policy lives (mean episode length >= half the horizon) but
 moves forward at less than `STANDING_FRACTION` of the way from the standing policy's velocity to
 the expert's. A policy that falls at once is not standing; its score already says it is poor.
+Half the horizon, not 90% as until session 23: a policy that stays in place and falls in some of
+its episodes is the same failure (its return is the alive bonus, at the standing level), and 90%
+let it through: GWIL's clean-Hopper seed 2 at `paper` (872 steps on average at -0.015 m/s, 0.25
+normalised) and a twelve-seed GWIL run at 0.22 m/s (857 steps, 0.29) were not flagged. Runs in
+place that fall before half the horizon (e.g. SAIL at 429 steps, 0.13) score under half the
+standing return and are left to their score (docs/reproduction.md, "Stand-still flag").
 """
 from __future__ import annotations
 
@@ -18,7 +24,7 @@ from benchmark.evaluation import Act, evaluate
 from datasets.tasks import Task
 
 STANDING_FRACTION = 0.1  # of the standing -> expert velocity gap
-LIVING_FRACTION = 0.9  # of the horizon
+LIVING_FRACTION = 0.5  # of the horizon (module docstring: 0.9 until session 23)
 REFERENCE_SEED = 3_000_000  # start states of the reference measurements
 REFERENCE_EPISODES = 20
 

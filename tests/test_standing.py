@@ -28,6 +28,16 @@ def test_a_policy_that_falls_is_poor_not_standing():
     assert result["length_mean"] < 500 and not stands_still(HOPPER, result)
 
 
+def test_a_policy_in_place_that_lives_half_the_horizon_is_flagged():
+    """Final metrics of committed runs: GWIL's clean-Hopper seed 2 at `paper` stays in place and
+    falls in some episodes (flagged since the living bar fell from 90% to half the horizon); SAIL's
+    in-place run that falls before half of it is left to its score; a forward hop is not flagged."""
+    assert stands_still(HOPPER, {"length_mean": 872.12, "forward_velocity": -0.0154})
+    assert stands_still(HOPPER, {"length_mean": 500.0, "forward_velocity": 0.0})
+    assert not stands_still(HOPPER, {"length_mean": 429.3, "forward_velocity": 0.049})
+    assert not stands_still(HOPPER, {"length_mean": 1000.0, "forward_velocity": 1.11})
+
+
 def test_threshold_is_a_tenth_of_the_way_from_standing_to_expert_velocity():
     expected = HOPPER.standing_velocity + 0.1 * (HOPPER.expert_velocity - HOPPER.standing_velocity)
     assert velocity_threshold(HOPPER) == expected
