@@ -44,6 +44,9 @@ def test_report_from_the_fixture(tmp_path):
     _every_link_resolves(out / "index.html")
     stats_md = (out / "stats.md").read_text()
     assert "P(dida > X)" in stats_md and "| gail | 4 |" in stats_md
+    again = tmp_path / "again"  # the same store gives the same report, byte for byte (no dates in the PDFs)
+    run_bench("report", "--in", str(FIXTURE), "--out", str(again), "--no-state-tsne", check=True)
+    assert _digest(again) == _digest(out)
 
 
 def _every_link_resolves(page_path: Path) -> None:

@@ -25,8 +25,8 @@ def save(fig, out: Path, name: str) -> list[Path]:
     paths = [out / f"{name}.png", out / f"{name}.pdf"]
     if not fig.legends:  # a figure-level legend was placed after its own tight_layout
         fig.tight_layout()
-    for p in paths:
-        fig.savefig(p, bbox_inches="tight")
+    for p in paths:  # no creation date in the PDFs: the same results give the same report, byte for byte
+        fig.savefig(p, bbox_inches="tight", metadata={"CreationDate": None} if p.suffix == ".pdf" else None)
     plt.close(fig)
     return paths
 
