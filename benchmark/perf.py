@@ -179,8 +179,8 @@ def measure_whole_runs(algos: list[str], env: str, noise: str, steps: int, prese
     for round_index in range(repeats):
         raws.append(raw_env_steps_per_s(env, 20_000))
         for name, algo, previous, changed in (plan if round_index % 2 == 0 else plan[::-1]):
-            steps_or_preset = None if get_algorithm(algo).offline else steps
-            timed[name].append(whole_run_seconds(algo, env, noise, steps_or_preset, preset, previous, changed))
+            run_steps = None if get_algorithm(algo).offline else steps  # offline: the preset's budget
+            timed[name].append(whole_run_seconds(algo, env, noise, run_steps, preset, previous, changed))
     raw = float(np.median(raws))
     rows: dict[str, dict[str, float]] = {"env_random_actions": {"steps_per_s": raw, "ratio_to_env": 1.0}}
     if repeats > 1:

@@ -25,8 +25,8 @@ default:
   # default in sessions 20-21 and is off again since session 22 (docs/tuning.md, GWIL): on one CPU
   # (AMD EPYC VM) it left Hopper's seeds standing about as often on clean demonstrations (2 of 12,
   # GW alone 3) and more often under noise (10 of 15 against 7, mean 0.31 against 0.37); over both
-  # VMs' clean seeds 2 of 24 against 6 (p = 0.24), the mean alike. A deviation from the original has to earn
-  # its place; this one did not. Selectable: --set sorted_state_weight=0.2
+  # VMs' clean seeds 2 of 24 against 6 (p = 0.24), the mean alike. A deviation from the original
+  # has to earn its place; this one did not. Selectable: --set sorted_state_weight=0.2
   # --set sorted_state_ramp_from=0.15 --set sorted_state_ramp_to=0.4
   sorted_state_weight: 0.0  # [0.2 in sessions 20-21]
   sorted_state_ramp_from: 0.0  # [0.15]

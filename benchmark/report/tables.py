@@ -240,10 +240,10 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
         f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}).",
         _experts_line(envs),
-        f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives {LIVING_FRACTION:.0%} "
-        f"of the horizon or more on average without moving forward, benchmark/standing.py): standing "
-        f"is not imitation, so such "
-        f"a cell is never bold. In the paper's table, {STANDING_MARK} marks a cell at the env's "
+        f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives "
+        f"{LIVING_FRACTION:.0%} of the horizon or more on average without moving forward, "
+        f"benchmark/standing.py): standing is not imitation, so such a cell is never bold. In the "
+        f"paper's table, {STANDING_MARK} marks a cell at the env's "
         f"standing level (mean within 5% of the standing return, std under 5% of it).",
         _markdown(header, label(_grid(table, rows, algos, _returns))),
         "## Normalised score (R - R_random) / (R_expert - R_random), with our expert",
