@@ -147,8 +147,9 @@ Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and 
   buffer at every sample); mapped through a sigmoid (above). Trained with the original's forms,
   PPO stands still on clean Hopper (docs/tuning.md).
 - follows, since session 22: GW alone (`sorted_state_weight: 0`; the sorted term, ramped in, was
-  the default in sessions 20-21 and did not earn its place, above). It leaves a sixth of the
-  seeds standing on clean Hopper here, since it cannot see a constant forward velocity.
+  the default in sessions 20-21 and did not earn its place, above). It leaves a quarter of the
+  seeds standing on clean Hopper here (3 of 12 on each VM), since it cannot see a constant
+  forward velocity.
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
   trained on before it ends (above); with SAC every episode is coupled complete.
