@@ -28,9 +28,12 @@ def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
     return model
 
 
+@pytest.mark.parametrize("hand_backward", [True, False])
 @pytest.mark.parametrize("overrides", [{}, {"ent_coef": 0.01, "learning_rate_schedule": "linear"},
-                                       {"adam_fused": False}])
-def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides):
+                                       {"adam_fused": False}, {"activation": "relu", "ent_coef": 0.01}])
+def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides, hand_backward, monkeypatch):
+    """Both FastPPO gradients, ppo_backward's by hand and autograd's, give SB3's parameters exactly."""
+    monkeypatch.setattr(FastPPO, "hand_backward", hand_backward)
     cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 4, "n_steps": 64, "batch_size": 32, "n_epochs": 3,
            **overrides}
     fast, stock = _trained(cfg, 3 * 256, stock=False), _trained(cfg, 3 * 256, stock=True)

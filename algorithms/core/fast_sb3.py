@@ -31,6 +31,7 @@ before issue 14, and what the bit-for-bit tests compare against.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 from typing import Callable, ClassVar, Iterator
 
@@ -46,6 +47,7 @@ from stable_baselines3.common.utils import explained_variance
 from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
 
+from algorithms.core import ppo_backward
 from datasets import fast_envs
 
 BUFFER_FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "returns")
@@ -74,6 +76,30 @@ def gaussian_heads(policy: ActorCriticPolicy, obs: torch.Tensor) -> tuple[torch.
 def gaussian_log_prob(actions: torch.Tensor, mean_actions: torch.Tensor, action_std: torch.Tensor) -> torch.Tensor:
     """`Normal(mean_actions, action_std).log_prob(actions)` summed over the action dims, as SB3 does."""
     return (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log() - LOG_SQRT_2PI).sum(dim=1)
+
+
+def autograd_ppo_loss(policy: ActorCriticPolicy, obs: torch.Tensor, actions: torch.Tensor,
+                      old_log_prob: torch.Tensor, advantages: torch.Tensor, returns: torch.Tensor,
+                      clip_range: float, ent_coef: float, vf_coef: float) -> ppo_backward.MinibatchLoss:
+    """SB3 PPO.train's loss on one minibatch (advantages already normalised), its operations in its
+    order, and the gradients autograd gives it (the parameters' `.grad`, set afresh)."""
+    mean_actions, action_std, values = gaussian_heads(policy, obs)
+    values = values.flatten()
+    log_prob = gaussian_log_prob(actions, mean_actions, action_std)
+    entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
+    ratio = torch.exp(log_prob - old_log_prob)
+    policy_loss_1 = advantages * ratio
+    policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
+    policy_loss = -torch.min(policy_loss_1, policy_loss_2).mean()
+    value_loss = F.mse_loss(returns, values)
+    entropy_loss = -torch.mean(entropy)
+    loss = policy_loss + ent_coef * entropy_loss + vf_coef * value_loss
+    params = list(policy.parameters())
+    for p in params:  # optimizer.zero_grad(set_to_none=True)
+        p.grad = None
+    loss.backward()
+    return ppo_backward.MinibatchLoss(loss.detach(), policy_loss.detach(), value_loss.detach(), entropy_loss.detach(),
+                                      log_prob.detach(), ratio.detach(), {p: p.grad for p in params})
 
 
 @torch.no_grad()
@@ -155,6 +181,7 @@ class FastPPO(PPO):
     whose "MlpPolicy" is `FastActorCriticPolicy`."""
 
     enabled: ClassVar[bool] = True
+    hand_backward: ClassVar[bool] = True  # ppo_backward's gradients; False: autograd's (the same numbers)
     policy_aliases: ClassVar[dict] = {**PPO.policy_aliases, "MlpPolicy": FastActorCriticPolicy}
 
     def _fast_path_applies(self) -> bool:
@@ -203,37 +230,32 @@ class FastPPO(PPO):
         logs: dict[str, list[torch.Tensor]] = {"pg": [], "clip": [], "value": [], "entropy": [], "kl": []}
 
         optimizer_step = direct_fused_adam_step(policy.optimizer) or policy.optimizer.step
-        for _ in range(self.n_epochs):
-            del logs["kl"][:]
+        by_hand = self.hand_backward and ppo_backward.applies(policy)
+        loss_and_gradients = (ppo_backward.PPOLoss(policy, clip_range, self.ent_coef, self.vf_coef) if by_hand
+                              else functools.partial(autograd_ppo_loss, policy, clip_range=clip_range,
+                                                     ent_coef=self.ent_coef, vf_coef=self.vf_coef))
+        for epoch in range(self.n_epochs):
             indices = torch.from_numpy(np.random.permutation(size))  # the permutation RolloutBuffer.get draws
             shuffled = {name: tensor[indices] for name, tensor in data.items()}  # minibatches are slices of it
             for start in range(0, size, self.batch_size):
                 batch = slice(start, start + self.batch_size)
                 obs, actions = shuffled["observations"][batch], shuffled["actions"][batch]
                 old_log_prob, advantages = shuffled["log_probs"][batch], shuffled["advantages"][batch]
-                mean_actions, action_std, values = gaussian_heads(policy, obs)
-                values = values.flatten()
-                log_prob = gaussian_log_prob(actions, mean_actions, action_std)
-                entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
                 if self.normalize_advantage and len(advantages) > 1:
                     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-                ratio = torch.exp(log_prob - old_log_prob)
-                policy_loss_1 = advantages * ratio
-                policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
-                policy_loss = -torch.min(policy_loss_1, policy_loss_2).mean()
-                value_loss = F.mse_loss(shuffled["returns"][batch], values)
-                entropy_loss = -torch.mean(entropy)
-                loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+                terms = loss_and_gradients(obs, actions, old_log_prob, advantages, shuffled["returns"][batch])
+                loss, policy_loss, value_loss = terms.loss, terms.policy_loss, terms.value_loss
+                entropy_loss, log_prob, ratio = terms.entropy_loss, terms.log_prob, terms.ratio
+                for p in params:
+                    p.grad = terms.grads[p]
                 with torch.no_grad():
-                    log_ratio = log_prob - old_log_prob
-                    logs["kl"].append(torch.mean((torch.exp(log_ratio) - 1) - log_ratio))
+                    if epoch == self.n_epochs - 1:  # SB3 logs the last epoch's approximate KL only
+                        log_ratio = log_prob - old_log_prob
+                        logs["kl"].append(torch.mean((torch.exp(log_ratio) - 1) - log_ratio))
                     logs["clip"].append(torch.mean((torch.abs(ratio - 1) > clip_range).float()))
                     logs["pg"].append(policy_loss.detach())
                     logs["value"].append(value_loss.detach())
                     logs["entropy"].append(entropy_loss.detach())
-                for p in params:  # optimizer.zero_grad(set_to_none=True)
-                    p.grad = None
-                loss.backward()
                 clip_grad_norm(clipped_params, self.max_grad_norm)
                 optimizer_step()
             self._n_updates += 1
