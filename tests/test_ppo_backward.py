@@ -40,7 +40,8 @@ def test_hand_gradients_equal_autograds(activation, ent_coef, seed):
     reference = autograd_ppo_loss(policy, *batch, clip_range=0.2, ent_coef=ent_coef, vf_coef=0.5)
     ratio = reference.ratio.numpy()
     assert (ratio > 1.2).any() and (ratio < 0.8).any() and ((ratio >= 0.8) & (ratio <= 1.2)).any()
-    for name in ("loss", "policy_loss", "value_loss", "entropy_loss", "log_prob", "ratio"):
+    assert torch.equal(by_hand.loss(), reference.loss())
+    for name in ("policy_loss", "value_loss", "entropy_loss", "log_prob", "ratio"):
         assert torch.equal(getattr(by_hand, name), getattr(reference, name)), name
     for name, parameter in policy.named_parameters():
         assert torch.equal(by_hand.grads[parameter], reference.grads[parameter]), name

@@ -98,8 +98,8 @@ def autograd_ppo_loss(policy: ActorCriticPolicy, obs: torch.Tensor, actions: tor
     for p in params:  # optimizer.zero_grad(set_to_none=True)
         p.grad = None
     loss.backward()
-    return ppo_backward.MinibatchLoss(loss.detach(), policy_loss.detach(), value_loss.detach(), entropy_loss.detach(),
-                                      log_prob.detach(), ratio.detach(), {p: p.grad for p in params})
+    return ppo_backward.MinibatchLoss(policy_loss.detach(), value_loss.detach(), entropy_loss.detach(),
+                                      log_prob.detach(), ratio.detach(), {p: p.grad for p in params}, ent_coef, vf_coef)
 
 
 @torch.no_grad()
@@ -244,8 +244,8 @@ class FastPPO(PPO):
                 if self.normalize_advantage and len(advantages) > 1:
                     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
                 terms = loss_and_gradients(obs, actions, old_log_prob, advantages, shuffled["returns"][batch])
-                loss, policy_loss, value_loss = terms.loss, terms.policy_loss, terms.value_loss
-                entropy_loss, log_prob, ratio = terms.entropy_loss, terms.log_prob, terms.ratio
+                policy_loss, value_loss, entropy_loss = terms.policy_loss, terms.value_loss, terms.entropy_loss
+                log_prob, ratio = terms.log_prob, terms.ratio
                 for p in params:
                     p.grad = terms.grads[p]
                 with torch.no_grad():
@@ -269,7 +269,7 @@ class FastPPO(PPO):
         self.logger.record("train/value_loss", mean("value"))
         self.logger.record("train/approx_kl", mean("kl"))
         self.logger.record("train/clip_fraction", mean("clip"))
-        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/loss", terms.loss().item())
         self.logger.record("train/explained_variance",
                            explained_variance(buffer.values.flatten(), buffer.returns.flatten()))
         self.logger.record("train/std", torch.exp(policy.log_std).mean().item())

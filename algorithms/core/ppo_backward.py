@@ -1,10 +1,11 @@
 """PPO's clipped loss and its gradients for SB3's MLP actor-critic, by hand: autograd's numbers
 without autograd.
 
-Why (issue 14): after FastPPO's trimming, a PPO minibatch step on 64 rows was still ~1.2 ms on one
-core of the project's VMs, nearly all of it overhead of tiny tensors: recording the autograd graph
-in the forward pass, then the engine walking ~40 nodes back. The arithmetic is a few MFLOP. Doing
-the backward here, as plain tensor operations under `no_grad`, halves the step.
+Why (issue 14): after FastPPO's trimming, PPO's update (320 minibatch steps of 64 rows per 2,048-step
+rollout) was still half of a GAIL run, and most of each step was not arithmetic but the overhead
+of tiny tensors: recording the autograd graph in the forward pass, then the engine walking ~40
+nodes back. Doing the backward here, as plain tensor operations under `no_grad`, makes the update
+1.4-1.5x cheaper (docs/tuning.md, session 24).
 
 Bit for bit: each gradient is computed with the operation and the operand order autograd's own
 derivative formulas use (PyTorch's `derivatives.yaml`: `addmm` through `mm_mat2_backward`'s
@@ -35,15 +36,21 @@ ACTIVATION_TYPES = (nn.Tanh, nn.ReLU)  # the activations `_forward` and `_mlp_ba
 
 @dataclass
 class MinibatchLoss:
-    """The loss terms SB3 logs, and the gradient of `loss` for every parameter of the policy."""
+    """The loss terms SB3 logs, and the gradient of the loss for every parameter of the policy."""
 
-    loss: torch.Tensor
     policy_loss: torch.Tensor
     value_loss: torch.Tensor
     entropy_loss: torch.Tensor
     log_prob: torch.Tensor
     ratio: torch.Tensor
     grads: dict[nn.Parameter, torch.Tensor]
+    ent_coef: float
+    vf_coef: float
+
+    def loss(self) -> torch.Tensor:
+        """PPO's loss, SB3's sum in SB3's order; computed on demand (SB3 logs the last minibatch's only)."""
+        with torch.no_grad():
+            return self.policy_loss + self.ent_coef * self.entropy_loss + self.vf_coef * self.value_loss
 
 
 def _mlp_layers_apply(net: nn.Sequential) -> bool:
@@ -114,11 +121,20 @@ class PPOLoss:
         self.log_std = policy.log_std
         self.clip_range, self.ent_coef, self.vf_coef = clip_range, ent_coef, vf_coef
         self.one = torch.ones((), dtype=policy.log_std.dtype)
+        self.grad_value_loss = self.one * vf_coef
+        self.grad_min: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}  # per minibatch size
+
+    def _grad_min(self, n: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """The gradient reaching min(loss_1, loss_2) (NegBackward, MeanBackward) and its half (ties)."""
+        if n not in self.grad_min:
+            grad = (-self.one).expand(n) / n
+            self.grad_min[n] = grad, grad / 2
+        return self.grad_min[n]
 
     @torch.no_grad()
     def __call__(self, obs: torch.Tensor, actions: torch.Tensor, old_log_prob: torch.Tensor,
                  advantages: torch.Tensor, returns: torch.Tensor) -> MinibatchLoss:
-        clip_range, ent_coef, vf_coef, one = self.clip_range, self.ent_coef, self.vf_coef, self.one
+        clip_range, ent_coef, one = self.clip_range, self.ent_coef, self.one
         features = obs.float().flatten(1)
         pi = _forward(self.policy_layers, features)
         vf = _forward(self.value_layers, features)
@@ -138,11 +154,10 @@ class PPOLoss:
         policy_loss = -torch.min(loss_1, loss_2).mean()
         value_loss = torch.nn.functional.mse_loss(returns, values)
         entropy_loss = -torch.mean(entropy)
-        loss = policy_loss + ent_coef * entropy_loss + vf_coef * value_loss
 
         n, act_dim = actions.shape
-        grad_min = (-one).expand(n) / n  # NegBackward, MeanBackward
-        halved = torch.where(loss_1 == loss_2, grad_min / 2, grad_min)  # minimum's rule for ties
+        grad_min, grad_min_half = self._grad_min(n)
+        halved = torch.where(loss_1 == loss_2, grad_min_half, grad_min)  # minimum's rule for ties
         inside = (ratio >= 1 - clip_range).logical_and_(ratio <= 1 + clip_range)  # clamp's mask
         grad_ratio = (halved.masked_fill(loss_1 > loss_2, 0) * advantages
                       + torch.where(inside, halved.masked_fill(loss_1 < loss_2, 0) * advantages, 0))
@@ -158,6 +173,6 @@ class PPOLoss:
 
         grads: dict[nn.Parameter, torch.Tensor] = {self.log_std: grad_std.sum(0) * std_unit}
         _mlp_backward(grads, self.policy_layers, self.action_head, pi, -grad_diff)
-        grad_values = aten.mse_loss_backward(one * vf_coef, values, returns, 1)
+        grad_values = aten.mse_loss_backward(self.grad_value_loss, values, returns, 1)
         _mlp_backward(grads, self.value_layers, self.value_head, vf, grad_values.unsqueeze(1))
-        return MinibatchLoss(loss, policy_loss, value_loss, entropy_loss, log_prob, ratio, grads)
+        return MinibatchLoss(policy_loss, value_loss, entropy_loss, log_prob, ratio, grads, ent_coef, self.vf_coef)
