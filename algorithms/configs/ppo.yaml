@@ -14,9 +14,11 @@
 # 0.76). SAIL: 0.57 (0.52 before). Faster settings that learned worse are recorded there
 # (minibatch 256: GAIL 0.60 and 0.07; with learning rate 1e-3: 0.88 mean; 5 epochs: 0.65). The
 # previous setting (1 x 2048, plain Adam, SB3's own code) is what `bench perf --whole-run
-# --baseline` times. The update itself runs through FastPPO (algorithms/core/fast_sb3.py): SB3's
-# numbers bit for bit, less Python; with it a whole GAIL run at `quick` is 2.43x cheaper than
-# with the previous setting (docs/tuning.md).
+# --baseline` times. The update itself runs through FastPPO (algorithms/core/fast_sb3.py, with
+# its minibatch gradients by hand in algorithms/core/ppo_backward.py): SB3's numbers bit for bit,
+# less Python; with it a whole GAIL run at `quick`'s 300k env steps is about 3x cheaper than with
+# the previous setting (2.99x on the AMD EPYC VM; 3.16x on the Intel VM before the gradients by
+# hand; docs/tuning.md).
 # Adam's eps is PyTorch's 1e-8 (`adam_eps`, default in algorithms/core/loop.py), not SB3's 1e-5:
 # since the fused-Adam change the optimizer keywords replace SB3's default (docs/tuning.md).
 default:

@@ -10,7 +10,10 @@ profiler records (`clip_grad_norm`, `direct_fused_adam_step`), and six index gat
 where one per epoch and slices do (`shuffled`). `FastPPO.train` does the
 same operations in the same order on the same random permutation, so the parameters after each
 update are identical to SB3's (tests/test_fast_sb3.py checks them with `torch.equal` over whole
-runs); it only moves the overhead out of the inner loop. Only what this project's learner uses is
+runs); it only moves the overhead out of the inner loop. The minibatch's gradients come from
+`ppo_backward` (autograd's formulas written out, without the graph: 1.4-1.5x cheaper updates,
+the same numbers); `autograd_ppo_loss` is the same loss through autograd, for policies of another
+form and for comparison (`FastPPO.hand_backward = False`). Only what this project's learner uses is
 supported (a Box action space, a diagonal Gaussian without gSDE, no value clipping, no
 target_kl); anything else falls back to SB3's own `train`.
 
