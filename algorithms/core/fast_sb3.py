@@ -256,9 +256,9 @@ class FastPPO(PPO):
                         log_ratio = log_prob - old_log_prob
                         logs["kl"].append(torch.mean((torch.exp(log_ratio) - 1) - log_ratio))
                     logs["clip"].append(torch.mean((torch.abs(ratio - 1) > clip_range).float()))
-                    logs["pg"].append(policy_loss.detach())
-                    logs["value"].append(value_loss.detach())
-                    logs["entropy"].append(entropy_loss.detach())
+                    logs["pg"].append(policy_loss)
+                    logs["value"].append(value_loss)
+                    logs["entropy"].append(entropy_loss)
                 clip_grad_norm(clipped_params, self.max_grad_norm)
                 optimizer_step()
             self._n_updates += 1
