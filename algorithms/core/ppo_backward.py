@@ -13,8 +13,9 @@ column-major branch, `tanh_backward`, `mse_loss_backward`, `minimum`'s tie rule,
 `pow`'s `grad * (2 * x)`, `div`'s `-grad * ((a / b) / b)`, broadcast sums as `sum_to`'s `sum(0)`),
 and where one tensor feeds several consumers (the actions' std feeds the log-probability twice and
 the entropy once) the gradients are summed in the order autograd's engine adds them.
-tests/test_fast_sb3.py checks parameters after whole runs with `torch.equal` against SB3's own
-update, so a result made with either is the same result.
+tests/test_ppo_backward.py checks one minibatch's gradients against autograd's, and
+tests/test_fast_sb3.py the parameters after whole updates and runs against SB3's own code, with
+`torch.equal`: a result made with either is the same result.
 
 Supported: SB3's MlpPolicy with a diagonal Gaussian (state-independent log std), separate policy
 and value MLPs of Linear layers with Tanh or ReLU between them, no value clipping; `applies` says
