@@ -54,7 +54,6 @@ from algorithms.core import ppo_backward
 from datasets import fast_envs
 
 BUFFER_FIELDS = ("observations", "actions", "values", "log_probs", "advantages", "returns")
-LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
 
 
 def mlp_forward(net: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
@@ -78,7 +77,8 @@ def gaussian_heads(policy: ActorCriticPolicy, obs: torch.Tensor) -> tuple[torch.
 
 def gaussian_log_prob(actions: torch.Tensor, mean_actions: torch.Tensor, action_std: torch.Tensor) -> torch.Tensor:
     """`Normal(mean_actions, action_std).log_prob(actions)` summed over the action dims, as SB3 does."""
-    return (-((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log() - LOG_SQRT_2PI).sum(dim=1)
+    log_density = -((actions - mean_actions) ** 2) / (2 * action_std**2) - action_std.log() - ppo_backward.LOG_SQRT_2PI
+    return log_density.sum(dim=1)
 
 
 def autograd_ppo_loss(policy: ActorCriticPolicy, obs: torch.Tensor, actions: torch.Tensor,

@@ -31,7 +31,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
 aten = torch.ops.aten
-LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
+LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # torch.distributions.Normal's constant
 ACTIVATION_TYPES = (nn.Tanh, nn.ReLU)  # the activations `_forward` and `_mlp_backward` know
 
 
