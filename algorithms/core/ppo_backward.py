@@ -72,6 +72,7 @@ def applies(policy: ActorCriticPolicy) -> bool:
 
 
 Layer = tuple[nn.Parameter, nn.Parameter, bool]  # weight, bias, followed by tanh (else ReLU)
+Head = tuple[nn.Parameter, nn.Parameter]  # weight, bias of the linear output layer
 
 
 def _layers(net: nn.Sequential) -> list[Layer]:
@@ -99,9 +100,9 @@ def _linear_backward(grads: dict, weight: nn.Parameter, bias: nn.Parameter, grad
     return grad_out.mm(weight) if need_input else None
 
 
-def _mlp_backward(grads: dict, layers: list[Layer], head: Layer, activations: list[torch.Tensor],
+def _mlp_backward(grads: dict, layers: list[Layer], head: Head, activations: list[torch.Tensor],
                   grad_head: torch.Tensor) -> None:
-    grad = _linear_backward(grads, head[0], head[1], grad_head, activations[-1], need_input=True)
+    grad = _linear_backward(grads, *head, grad_head, activations[-1], need_input=True)
     for index in range(len(layers) - 1, -1, -1):
         weight, bias, tanh = layers[index]
         output = activations[index + 1]
@@ -117,8 +118,8 @@ class PPOLoss:
     def __init__(self, policy: ActorCriticPolicy, clip_range: float, ent_coef: float, vf_coef: float):
         self.policy_layers = _layers(policy.mlp_extractor.policy_net)
         self.value_layers = _layers(policy.mlp_extractor.value_net)
-        self.action_head = (policy.action_net.weight, policy.action_net.bias, False)
-        self.value_head = (policy.value_net.weight, policy.value_net.bias, False)
+        self.action_head: Head = (policy.action_net.weight, policy.action_net.bias)
+        self.value_head: Head = (policy.value_net.weight, policy.value_net.bias)
         self.log_std = policy.log_std
         self.clip_range, self.ent_coef, self.vf_coef = clip_range, ent_coef, vf_coef
         self.one = torch.ones((), dtype=policy.log_std.dtype)
@@ -139,16 +140,19 @@ class PPOLoss:
         features = obs.float().flatten(1)
         pi = _forward(self.policy_layers, features)
         vf = _forward(self.value_layers, features)
-        mean_actions = torch.addmm(self.action_head[1], pi[-1], self.action_head[0].t())
+        (action_weight, action_bias), (value_weight, value_bias) = self.action_head, self.value_head
+        mean_actions = torch.addmm(action_bias, pi[-1], action_weight.t())
         std_unit = self.log_std.exp()
         action_std = torch.ones_like(mean_actions) * std_unit
-        values = torch.addmm(self.value_head[1], vf[-1], self.value_head[0].t()).flatten()
+        values = torch.addmm(value_bias, vf[-1], value_weight.t()).flatten()
 
         diff = actions - mean_actions
         neg_squared = -(diff**2)
         var2 = 2 * action_std**2
-        log_prob = (neg_squared / var2 - action_std.log() - LOG_SQRT_2PI).sum(dim=1)
-        entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
+        scaled = neg_squared / var2  # feeds the log-probability and the divisor's gradient
+        log_action_std = action_std.log()  # feeds the log-probability and the entropy
+        log_prob = (scaled - log_action_std - LOG_SQRT_2PI).sum(dim=1)
+        entropy = (0.5 + 0.5 * math.log(2 * math.pi) + log_action_std).sum(dim=1)
         ratio = torch.exp(log_prob - old_log_prob)
         loss_1 = advantages * ratio
         loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
@@ -163,7 +167,7 @@ class PPOLoss:
         grad_ratio = (halved.masked_fill(loss_1 > loss_2, 0) * advantages
                       + torch.where(inside, halved.masked_fill(loss_1 < loss_2, 0) * advantages, 0))
         grad_log_prob = (grad_ratio * ratio).unsqueeze(1).expand(n, act_dim)
-        grad_var2 = -grad_log_prob * ((neg_squared / var2) / var2)  # DivBackward, for the divisor
+        grad_var2 = -grad_log_prob * (scaled / var2)  # DivBackward, for the divisor
         grad_diff = (-(grad_log_prob / var2)) * (2.0 * diff)  # DivBackward, NegBackward, PowBackward
         grad_std = (grad_var2 * 2) * (2.0 * action_std)  # var2 = 2 * std**2
         grad_std_log = (-grad_log_prob).div(action_std)
