@@ -35,7 +35,6 @@ PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
 EncoderInput = Literal["shared", "per_domain"]
-EncoderRows = Literal["all", "noisy"]
 Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
@@ -76,10 +75,6 @@ class DomainAdversarialSettings:
     # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
     # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
     noise_disc_minibatch_size: PositiveInt | None = None
-    # the rows of D_p's loss whose gradient reaches G_f: all of them (the paper's g_p), or only the
-    # noisy domain's (expert against anchor), so that D_p still learns to reject the imitator's rows
-    # but G_f is never trained to tell the imitator's domain apart for it (docs/dida.md)
-    policy_disc_encoder_rows: EncoderRows = "all"
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -246,15 +241,13 @@ class DomainAdversarialRewardModel:
         #    too, so G_f cannot escape it by moving the domain within a round
         joint = setting(cfg, "adversarial_noise_disc") == "joint"
         imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
-        imitator_rows_train_encoder = cfg.get("policy_disc_encoder_rows", "all") == "all"
         for sel in self._minibatches(n):
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
             h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
             with torch.no_grad():
                 p_noisy = torch.sigmoid(self.noise_disc(h_i if self.noise_pairs else z_i))
             p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
-            h_mix, chosen, positions = das_mix(h_a, h_i if imitator_rows_train_encoder else h_i.detach(),
-                                               p_das, alpha, self.generator, return_positions=True)
+            h_mix, chosen, positions = das_mix(h_a, h_i, p_das, alpha, self.generator, return_positions=True)
             e_logits, mix_logits = self.policy_disc(h_e), self.policy_disc(h_mix)
             policy_loss = discriminator_loss(e_logits, mix_logits)
             penalty_weight = setting(cfg, "policy_disc_gradient_penalty")
