@@ -29,7 +29,7 @@ from sklearn.metrics import roc_auc_score
 
 from algorithms import ALGORITHMS
 from algorithms.domain_adversarial import DomainAdversarialRewardModel
-from datasets.anchor import pace_anchor, random_anchor, random_episodes, shuffle_anchor
+from datasets.anchor import random_anchor, random_episodes, shuffle_anchor
 from datasets.demos import Demonstrations
 from datasets.prepare import noisy_demonstrations
 
@@ -71,8 +71,6 @@ def probe_data(env: str, noise: str, seed: int, imitator: str, holdout_episodes:
     random_train, heldout_random = _split(rand, n_rand)
     if anchor == "shuffle":
         anchor_rows = shuffle_anchor(expert, seed)
-    elif anchor == "pace":
-        anchor_rows = pace_anchor(expert, seed)
     else:  # TPIL's: random-policy rollouts through the expert's operator, as many rows
         anchor_rows = random_anchor(env, noise, seed, len(expert["observations"]))
     pools = {"random": random_train, "expert": clean_train, "mixed": _half_and_half(clean_train, random_train, seed)}

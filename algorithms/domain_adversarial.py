@@ -25,7 +25,7 @@ from algorithms.core.domain import (RunningStandardizer, ScalarStandardizer, ada
 from algorithms.core.loop import LearnerSettings, train_with_reward_model
 from algorithms.core.reward_model import Batch
 from algorithms.mlp import mlp
-from datasets.anchor import pace_anchor, random_anchor, shuffle_anchor
+from datasets.anchor import random_anchor, shuffle_anchor
 from datasets.settings import Count, NonNegativeFloat, PositiveFloat, PositiveInt, Probability, Range, Widths
 
 SNAPSHOT_SAMPLES = 128  # embeddings kept per buffer in each snapshot
@@ -35,8 +35,7 @@ PAccTiming = Literal["before_update", "after_update"]
 AdversarialNoiseDisc = Literal["previous", "updated", "joint"]
 NoiseDiscInput = Literal["states", "pairs"]
 EncoderInput = Literal["shared", "per_domain"]
-PolicyDiscInput = Literal["pair", "delta"]
-Anchor = Literal["shuffle", "random", "pace"]  # datasets/anchor.py's ANCHORS
+Anchor = Literal["shuffle", "random"]  # datasets/anchor.py's ANCHORS
 
 
 @dataclass(frozen=True)
@@ -76,9 +75,6 @@ class DomainAdversarialSettings:
     # rows of the round's embeddings each D_n step fits: all of them (None: 6 N with single states),
     # or a fresh random subset of this many per step (cost: D_n's steps are ~2/3 of a round)
     noise_disc_minibatch_size: PositiveInt | None = None
-    # D_p's input: (z_t, z_{t+1}) (the paper's sigma_t) or (z_t, z_{t+1} - z_t), the same
-    # information, with a pair held still at exactly 0 in its second half in both domains (prototype)
-    policy_disc_input: PolicyDiscInput = "pair"
 
 
 # Settings added after the first runs, with the values that reproduce those runs (the YAML files
@@ -147,12 +143,7 @@ class DomainAdversarialRewardModel:
 
     def pair(self, s: torch.Tensor, s_next: torch.Tensor, domain: str = "imitator") -> torch.Tensor:
         """h_t = concat(G_f(s_t), G_f(s_{t+1})), D_p's input."""
-        return self.policy_input(self.embed(s, domain), self.embed(s_next, domain))
-
-    def policy_input(self, z: torch.Tensor, z_next: torch.Tensor) -> torch.Tensor:
-        if self.cfg.get("policy_disc_input", "pair") == "delta":
-            return torch.cat([z, z_next - z], dim=-1)
-        return torch.cat([z, z_next], dim=-1)
+        return torch.cat([self.embed(s, domain), self.embed(s_next, domain)], dim=-1)
 
     def rewards(self, batch: Batch, domain: str = "imitator") -> np.ndarray:
         """The reward of each transition; `domain` says which input transform its states take
@@ -252,7 +243,7 @@ class DomainAdversarialRewardModel:
         imitator_hits, anchor_hits, imitator_rows, anchor_rows = 0.0, 0.0, 0, 0
         for sel in self._minibatches(n):
             z_i, z_i2, z_e, z_e2, z_a, z_a2 = embed_all(sel)
-            h_i, h_e, h_a = (self.policy_input(*p) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
+            h_i, h_e, h_a = (torch.cat(p, dim=-1) for p in ((z_i, z_i2), (z_e, z_e2), (z_a, z_a2)))
             with torch.no_grad():
                 p_noisy = torch.sigmoid(self.noise_disc(h_i if self.noise_pairs else z_i))
             p_das = confusion_distribution(p_noisy, tuple(cfg["confusion_clip"])) if cfg["das"] else None
@@ -326,8 +317,6 @@ def make_anchor(ctx: RunContext, expert: dict[str, np.ndarray]) -> dict[str, np.
         return shuffle_anchor(expert, ctx.seed)
     if kind == "random":
         return random_anchor(ctx.task.name, ctx.noise, ctx.seed, len(expert["observations"]))
-    if kind == "pace":
-        return pace_anchor(expert, ctx.seed)
     raise ValueError(f"unknown anchor buffer {kind!r}; valid: random, shuffle")
 
 

@@ -21,7 +21,6 @@ from datasets.tasks import get_task
 ANCHORS = {
     "shuffle": "noisy expert transitions with s and s' permuted independently (DIDA)",
     "random": "random-policy rollouts in the clean env, through the same noise operator (TPIL)",
-    "pace": "a third broken pairs, a third held still (s, s), a third (s_t, s_t+k), k 3-10 (prototype)",
 }
 
 
@@ -40,26 +39,6 @@ def shuffle_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndar
     return {"observations": noisy["observations"][first],
             "next_observations": noisy["next_observations"][second],
             "actions": noisy["actions"][first]}
-
-
-def pace_anchor(noisy: dict[str, np.ndarray], seed: int) -> dict[str, np.ndarray]:
-    """Prototype: consistent-looking non-expert pairs from the noisy expert's own states: a third of
-    the rows `shuffle_anchor`'s broken pairs, a third held still (s~_t, s~_t), a third the expert's
-    states at the wrong pace (s~_t, s~_{t+k}), k drawn from 3..10 inside the row's episode."""
-    obs, nxt = noisy["observations"], noisy["next_observations"]
-    n = len(obs)
-    rng = np.random.default_rng([seed, 0xA7C5])
-    broken = shuffle_anchor(noisy, seed)
-    episode = np.r_[0, np.cumsum(np.any(nxt[:-1] != obs[1:], axis=1))]  # rows of one episode share an id
-    k = rng.integers(3, 11, size=n)
-    target = np.minimum(np.arange(n) + k - 1, n - 1)
-    while np.any(bad := episode[target] != episode):  # past the episode's end: its last row
-        target[bad] -= 1
-    kind = rng.permutation(np.arange(n) % 3)
-    next_obs = np.where((kind == 0)[:, None], broken["next_observations"],
-                        np.where((kind == 1)[:, None], obs, nxt[target]))
-    first = np.where((kind == 0)[:, None], broken["observations"], obs)
-    return {"observations": first, "next_observations": next_obs, "actions": noisy["actions"]}
 
 
 @lru_cache(maxsize=4)
