@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import math
 from typing import Callable, ClassVar, Iterator
 
 import numpy as np
@@ -89,7 +88,7 @@ def autograd_ppo_loss(policy: ActorCriticPolicy, obs: torch.Tensor, actions: tor
     mean_actions, action_std, values = gaussian_heads(policy, obs)
     values = values.flatten()
     log_prob = gaussian_log_prob(actions, mean_actions, action_std)
-    entropy = (0.5 + 0.5 * math.log(2 * math.pi) + torch.log(action_std)).sum(dim=1)
+    entropy = (ppo_backward.ENTROPY_OFFSET + torch.log(action_std)).sum(dim=1)
     ratio = torch.exp(log_prob - old_log_prob)
     policy_loss_1 = advantages * ratio
     policy_loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)

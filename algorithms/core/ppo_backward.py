@@ -32,6 +32,7 @@ from torch import nn
 
 aten = torch.ops.aten
 LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # torch.distributions.Normal's constant
+ENTROPY_OFFSET = 0.5 + 0.5 * math.log(2 * math.pi)  # Normal.entropy() = ENTROPY_OFFSET + log(std)
 ACTIVATION_TYPES = (nn.Tanh, nn.ReLU)  # the activations `_forward` and `_mlp_backward` know
 
 
@@ -152,7 +153,7 @@ class PPOLoss:
         scaled = neg_squared / var2  # feeds the log-probability and the divisor's gradient
         log_action_std = action_std.log()  # feeds the log-probability and the entropy
         log_prob = (scaled - log_action_std - LOG_SQRT_2PI).sum(dim=1)
-        entropy = (0.5 + 0.5 * math.log(2 * math.pi) + log_action_std).sum(dim=1)
+        entropy = (ENTROPY_OFFSET + log_action_std).sum(dim=1)
         ratio = torch.exp(log_prob - old_log_prob)
         loss_1 = advantages * ratio
         loss_2 = advantages * torch.clamp(ratio, 1 - clip_range, 1 + clip_range)
