@@ -9,8 +9,8 @@ default:
   learning_rate: 3.0e-4
   batch_size: 2048
   lambda0: 0.5
-  # zero-centred gradient penalty on D_p, as GAIL has (docs/dida.md; 0: none, as before). D_p
-  # separates the imitator almost perfectly and its reward is ~0.02 per step; 1.0 is being measured
+  # zero-centred gradient penalty on D_p, as GAIL has (0: none). Measured on DIDA at 1.0, Hopper/shuffle
+  # at `quick`: a 5-10x larger reward, and 2 of 3 seeds standing against 1 (docs/dida.md); off
   policy_disc_gradient_penalty: 0.0
   noise_disc_updates: 20  # 4 x the paper's 5 (Swimmer: 4 x 7), with 4 x the G_f + D_p steps below [5]
   # added after the first runs (docs/dida.md, "Alignment settings"; the first runs' values in
