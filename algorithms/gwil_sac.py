@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure as configure_logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from algorithms.context import RunContext
@@ -60,6 +61,7 @@ def train_gwil_sac(ctx: RunContext, reward_model: RewardModel) -> None:
                 train_freq=(1, "episode"), gradient_steps=-1,
                 learning_starts=min(cfg["learning_starts"], ctx.budget // 4),
                 **{**{k: cfg[k] for k in SAC_KEYS}, "buffer_size": min(cfg["buffer_size"], ctx.budget)})
+    model.set_logger(configure_logger(str(ctx.tensorboard_dir), ["tensorboard"]))  # SAC's losses, as PPO's in the loop
 
     def act(obs: np.ndarray) -> np.ndarray:
         return model.predict(obs, deterministic=True)[0]

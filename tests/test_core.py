@@ -36,6 +36,15 @@ def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     np.testing.assert_array_equal(bare.rollout_buffer.returns, looped.rollout_buffer.returns)
 
 
+def test_learning_leaves_no_scratch_folder_behind(tmp_path, monkeypatch):
+    """SB3's default logger makes an empty <tmp>/SB3-<time> folder per learn(); the factory's does not."""
+    import tempfile
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    make_ppo(make_vec_env(_short_hopper(), 1, seed=0)[1], cfg, seed=0).learn(64)
+    assert list(tmp_path.glob("SB3-*")) == []
+
+
 def test_rollout_has_both_kinds_of_episode_end():
     recorder, norm = make_vec_env(_short_hopper(), 1, seed=0)
     norm.reset()

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.logger import configure as configure_logger
+from stable_baselines3.common.logger import Logger, configure as configure_logger
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import LinearSchedule, obs_as_tensor
 from stable_baselines3.common.vec_env import VecNormalize
@@ -121,9 +121,18 @@ def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | Non
     """SB3 PPO with the project's settings: the one factory for the methods' learner, `bench perf`'s
     bare PPO and the experts. Its update is `FastPPO`'s, SB3's numbers bit for bit
     (`algorithms/core/fast_sb3.py`)."""
-    return ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs(ppo_cfg),
-                     tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
-                     **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
+    model = ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs(ppo_cfg),
+                      tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
+                      **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
+    if tensorboard_log is None:
+        model.set_logger(silent_logger())
+    return model
+
+
+def silent_logger() -> Logger:
+    """A logger that writes nothing: without one, each SB3 `learn()` leaves an empty
+    /tmp/SB3-<time> folder behind (SB3's default logger makes a folder even at verbose 0)."""
+    return Logger(folder=None, output_formats=[])
 
 
 def make_vec_env(task, n_envs: int, seed: int) -> tuple[TransitionRecorder, VecNormalize]:
