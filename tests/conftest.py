@@ -18,6 +18,12 @@ torch.set_num_threads(1)
 threadpool_limits(1)
 
 
+# SAIL's fixed start-up cut to a tenth for smoke-sized runs (the VAE fit, the inverse-model
+# pretraining and the warm start: 22 s of a 24 s smoke run at the shipped counts); every code path runs
+SAIL_SMOKE_START = {"vae_updates": 100, "inverse_pretrain_steps": 500, "inverse_pretrain_updates": 50,
+                    "warm_start_updates": 50}
+
+
 def run_bench(*args: str, data_root: Path | None = None, check: bool = False,
               timeout: float = 600, extra_env: dict | None = None) -> subprocess.CompletedProcess:
     """Run the real `bench` CLI in a subprocess (so exit codes and stderr are what users see)."""

@@ -2,7 +2,9 @@
 across them: Hopper's real demonstrations, the reward model alone (algorithms/alignment_probe.py).
 
 Each test runs the shipped defaults (`dida.yaml`); the first runs' settings (`LEGACY`) fail
-them (docs/dida.md, "Alignment settings", has the figures).
+them (docs/dida.md, "Alignment settings", has the figures). The multi-round probes run seed 0 in
+the default run and seed 1 as well under `-m slow` (`tox -e slow`): a probe round is the reward
+model's real update, 1-4 s on 2 cores, and seed 1 alone cost ~200 core-seconds of the default run.
 """
 import numpy as np
 import pytest
@@ -38,9 +40,10 @@ def test_clean_and_noisy_expert_embeddings_have_the_same_scale_at_round_1(seed):
 
 
 ORACLE_ROUNDS = 25  # measured: p_acc reaches 0.67 at round 9 (seed 0) and 18 (seed 1)
+PROBE_SEEDS = [0, pytest.param(1, marks=pytest.mark.slow)]
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", PROBE_SEEDS)
 def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
     """The clean expert's own transitions as the imitator under shuffle: within rounds 11-25
     (D_n trained for 10 rounds first) p_acc comes down to <= 0.8 (the first runs: 0.88-1.00 over
@@ -56,7 +59,7 @@ RANKING_ROUNDS = {"shuffle": 40, "none": 15}
 
 
 @pytest.mark.parametrize("noise,threshold", [("shuffle", 0.7), ("none", 0.9)])
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", PROBE_SEEDS)
 def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, threshold, seed):
     """Trained against a clean random-policy imitator, the reward ranks held-out clean expert
     transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle; 8

@@ -13,6 +13,7 @@ from algorithms.base import env_settings
 from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, direct_fused_adam_step, stock_code
 from algorithms.core.loop import make_ppo, make_vec_env
 from datasets.tasks import get_task
+from tests.conftest import SAIL_SMOKE_START
 
 
 def _short_hopper():
@@ -135,7 +136,8 @@ def test_whole_runs_are_identical_with_sb3s_own_code(tiny_root, use_root, tmp_pa
     from benchmark.spec import make_spec
 
     use_root(tiny_root)
-    spec = make_spec(algo, "hopper", "none", 0, "smoke", steps=3 * 2048)  # three PPO updates
+    start = {k: (str(v), v) for k, v in SAIL_SMOKE_START.items()} if algo == "sail" else None  # as the smoke sweep's
+    spec = make_spec(algo, "hopper", "none", 0, "smoke", steps=3 * 2048, overrides=start)  # three PPO updates
     curves = []
     for stock in (False, True):
         out = tmp_path / ("stock" if stock else "fast")

@@ -1,7 +1,13 @@
 """The CI smoke sweep on the shipped experts' demonstrations, through the real CLI: every method
-and the PPO sanity check x both paper envs x six noises x 1 seed, and every ablation variant on
-one cell (the variants share their method's code and differ in settings only; the full cross
-would triple CI time for no extra code covered)."""
+x both paper envs x six noises x 1 seed, the PPO sanity check on both envs without noise (it never
+reads the demonstrations), and every ablation variant on one cell (the variants share their
+method's code and differ in settings only; the full cross would triple CI time for no extra code
+covered).
+
+SAIL's cells run with a tenth of its fixed start-up (`SAIL_SMOKE_START`: the VAE fit, the
+inverse-model pretraining and the warm start), through `--set` as a user would: every code path
+runs, and its start-up was 41% of the sweep's time at the shipped counts, which a 2,048-step
+budget does nothing to shrink."""
 import json
 
 import pandas as pd
@@ -11,7 +17,7 @@ from algorithms import ALGORITHMS, METHODS
 from datasets.noise import PAPER_NOISES
 from datasets.paths import data_root
 from datasets.tasks import get_task
-from tests.conftest import run_bench
+from tests.conftest import SAIL_SMOKE_START, run_bench
 
 
 def test_shipped_experts_meet_the_paper():
@@ -25,21 +31,29 @@ def test_shipped_experts_meet_the_paper():
 
 def test_smoke_sweep_of_every_algorithm(tmp_path):
     out = tmp_path / "smoke"
-    full = [a for a, alg in ALGORITHMS.items() if alg.kind != "variant"]
+    methods = list(METHODS)
+    sanity = [a for a, alg in ALGORITHMS.items() if alg.kind == "sanity"]
     variants = [a for a, alg in ALGORITHMS.items() if alg.kind == "variant"]
-    assert set(METHODS) < set(full)
-    proc = run_bench("run", "--algo", ",".join(full), "--env", "hopper,swimmer", "--noise", "all",
-                     "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out),
-                     timeout=1800)  # a hang guard: these 84 runs took 6 minutes on 2 idle cores
-    assert proc.returncode == 0, proc.stderr
-    proc = run_bench("run", "--algo", ",".join(variants), "--env", "hopper", "--noise", "shuffle",
-                     "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out))
-    assert proc.returncode == 0, proc.stderr
+    assert "sail" in methods and sanity == ["ppo"]
+    sail_start = [arg for key, value in SAIL_SMOKE_START.items() for arg in ("--set", f"{key}={value}")]
+    calls = [([m for m in methods if m != "sail"], "hopper,swimmer", "all", []),
+             (["sail"], "hopper,swimmer", "all", sail_start),
+             (sanity, "hopper,swimmer", "none", []),
+             (variants, "hopper", "shuffle", [])]
+    for algos, envs, noises, settings in calls:
+        proc = run_bench("run", "--algo", ",".join(algos), "--env", envs, "--noise", noises, *settings,
+                         "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out),
+                         timeout=1800)  # a hang guard: the whole sweep takes 3-6 minutes on 2 idle cores
+        assert proc.returncode == 0, proc.stderr
     runs = pd.read_csv(out / "runs.csv", keep_default_na=False)
-    expected = {(a, e, n) for a in full for e in ("hopper", "swimmer") for n in PAPER_NOISES}
+    expected = {(a, e, n) for a in methods for e in ("hopper", "swimmer") for n in PAPER_NOISES}
+    expected |= {("ppo", e, "none") for e in ("hopper", "swimmer")}
     expected |= {(a, "hopper", "shuffle") for a in variants}
     assert set(zip(runs.algo, runs.env, runs.noise)) == expected and len(runs) == len(expected)
     assert set(runs.status) == {"ok"} and runs.run_id.is_unique
+    for run_id in runs[runs.algo == "sail"].run_id:  # the start-up really was the smaller one
+        config = json.loads((out / "runs" / run_id / "config.json").read_text())
+        assert {k: config["spec"]["config"][k] for k in SAIL_SMOKE_START} == SAIL_SMOKE_START
     assert runs.return_mean.astype(float).notna().all()
     assert runs.normalized_return.astype(float).notna().all()
     # GW sees only distances within each domain, so GWIL cannot tell shuffled data from clean data:
