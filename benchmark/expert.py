@@ -119,7 +119,7 @@ def train_expert(env: str, steps: int | None = None, seed: int = 0, progress: bo
     vec = ListDummyVecEnv([task.make_env for _ in range(settings["n_envs"])])
     vec.seed(seed)
     vec = VecNormalize(vec, norm_obs=True, norm_reward=settings["normalize_reward"], clip_obs=OBS_CLIP)
-    model = make_ppo(vec, learner_settings(settings), seed)
+    model = make_ppo(vec, learner_settings(settings), seed, budget=int(settings["steps"]))
     start = time.time()
     model.learn(total_timesteps=int(settings["steps"]), progress_bar=progress)
     train_s = time.time() - start

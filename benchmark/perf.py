@@ -66,7 +66,7 @@ def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     cfg = env_settings("ppo.yaml", env)
     start = time.perf_counter()  # construction counted, as it is for the algorithms
     _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
-    model = make_ppo(norm, cfg, seed=0)
+    model = make_ppo(norm, cfg, seed=0, budget=steps)
     model.learn(total_timesteps=steps)
     return steps / (time.perf_counter() - start)
 

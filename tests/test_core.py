@@ -135,6 +135,26 @@ def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
         make_ppo(norm, {**cfg, "learning_rate_schedule": "cosine"}, seed=0)
 
 
+def test_a_learning_rate_horizon_makes_a_short_run_the_start_of_a_long_one():
+    """`learning_rate_horizon`: the decay reaches 0 at that many env steps whatever the budget, so a
+    300k run's rates are a 1M run's first 300k; SB3's optimiser really gets them."""
+    _, norm = make_vec_env(_short_hopper(), 1, seed=0)
+    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 1,
+           "learning_rate": 3e-4, "learning_rate_schedule": "linear", "learning_rate_horizon": 1_000_000}
+    short, long = (make_ppo(norm, cfg, seed=0, budget=b).lr_schedule for b in (300_000, 1_000_000))
+    for steps in (0, 100_000, 299_999, 300_000):
+        assert short(1 - steps / 300_000) == pytest.approx(long(1 - steps / 1_000_000))
+    assert short(0.0) == pytest.approx(0.7 * 3e-4) and long(0.0) == 0.0
+    assert make_ppo(norm, cfg, seed=0, budget=2_000_000).lr_schedule(0.25) == 0.0  # past the horizon
+    model = make_ppo(norm, {**cfg, "learning_rate_horizon": 1024}, seed=0, budget=512)
+    model.learn(512)  # two updates; the second at 512 of the horizon's 1,024 steps
+    assert model.policy.optimizer.param_groups[0]["lr"] == pytest.approx(1.5e-4)
+    with pytest.raises(ValueError, match="learning_rate_horizon needs the run's budget"):
+        make_ppo(norm, cfg, seed=0)
+    with pytest.raises(ValueError, match="learning_rate_horizon applies to learning_rate_schedule linear only"):
+        make_ppo(norm, {**cfg, "learning_rate_schedule": "constant"}, seed=0, budget=512)
+
+
 def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
     """The throughput setting (issue 14): 16 x 128 = the paper's 2,048 transitions per rollout."""
     cfg = env_settings("ppo.yaml", "hopper")

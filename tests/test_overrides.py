@@ -55,6 +55,13 @@ def test_a_setting_left_at_its_default_can_be_set_and_only_then_enters_the_confi
     with pytest.raises(UserError, match="learning_rate_schedule is 'cosine'; valid: constant, linear"):
         make_spec("dida", "hopper", "shuffle", 0, "smoke",
                   overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
+    horizon = make_spec("dida", "hopper", "shuffle", 0, "smoke", overrides=parse_overrides(
+        ["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"]))
+    assert horizon.config["ppo"]["learning_rate_horizon"] == 1_000_000 and horizon.run_id != linear.run_id
+    with pytest.raises(UserError, match="with --set ppo.learning_rate_horizon=1000000: .*applies to "
+                                        "learning_rate_schedule linear only \\(it is 'constant'\\)"):
+        make_spec("dida", "hopper", "shuffle", 0, "smoke",
+                  overrides=parse_overrides(["ppo.learning_rate_horizon=1000000"]))
 
 
 @pytest.mark.parametrize("item, fragment", [

@@ -65,9 +65,17 @@ class LearnerSettings(PPOHyperparameters):
     policy_hidden: Widths
     value_hidden: Widths
     learning_rate_schedule: LearningRateSchedule = "constant"
+    # env steps over which `linear` reaches 0; None: the run's own budget. A fixed horizon makes a
+    # shorter run the first part of a longer one (docs/tuning.md, "The learning rate's schedule")
+    learning_rate_horizon: PositiveInt | None = None
     adam_fused: bool = False
     adam_eps: PositiveFloat = ADAM_EPS
     log_std_init: float | None = None  # set: no orthogonal init (RL-Zoo's HalfCheetah expert)
+
+    def __post_init__(self):
+        if self.learning_rate_horizon is not None and self.learning_rate_schedule != "linear":
+            raise ValueError(f"learning_rate_horizon applies to learning_rate_schedule linear only "
+                             f"(it is {self.learning_rate_schedule!r})")
 
 
 class ReturnScaler:
@@ -89,14 +97,37 @@ class ReturnScaler:
         return rewards / np.sqrt(self.stats.var + 1e-8)
 
 
-def learning_rate(ppo_cfg: dict[str, Any]) -> float | LinearSchedule:
-    """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the budget's end."""
+@dataclass(frozen=True)
+class HorizonDecay:
+    """A linear decay to 0 at `horizon` env steps, in SB3's terms (progress remaining over a
+    `budget`-step run): rate * max(0, 1 - steps / horizon)."""
+
+    rate: float
+    budget: int
+    horizon: int
+
+    def __call__(self, progress_remaining: float) -> float:
+        steps = (1.0 - progress_remaining) * self.budget
+        return self.rate * max(0.0, 1.0 - steps / self.horizon)
+
+
+def learning_rate(ppo_cfg: dict[str, Any], budget: int | None = None) -> float | LinearSchedule | HorizonDecay:
+    """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the end of
+    the budget, or at `learning_rate_horizon` env steps when that is set (then the budget is needed)."""
     schedule = ppo_cfg.get("learning_rate_schedule", "constant")
     if schedule not in get_args(LearningRateSchedule):  # a caller that skipped the spec's check
         valid = ", ".join(get_args(LearningRateSchedule))
         raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {valid}")
-    rate = ppo_cfg["learning_rate"]
-    return LinearSchedule(rate, 0.0, 1.0) if schedule == "linear" else rate
+    rate, horizon = ppo_cfg["learning_rate"], ppo_cfg.get("learning_rate_horizon")
+    if schedule == "constant":
+        if horizon is not None:
+            raise ValueError("learning_rate_horizon applies to learning_rate_schedule linear only")
+        return rate
+    if horizon is None:
+        return LinearSchedule(rate, 0.0, 1.0)
+    if budget is None:
+        raise ValueError("learning_rate_horizon needs the run's budget (make_ppo's `budget`)")
+    return HorizonDecay(rate, budget, horizon)
 
 
 def policy_kwargs(ppo_cfg: dict[str, Any]) -> dict[str, Any]:
@@ -117,12 +148,13 @@ def policy_kwargs(ppo_cfg: dict[str, Any]) -> dict[str, Any]:
 
 
 def make_ppo(env, ppo_cfg: dict[str, Any], seed: int, tensorboard_log: str | None = None,
-             ppo_class: type[PPO] = FastPPO) -> PPO:
+             ppo_class: type[PPO] = FastPPO, budget: int | None = None) -> PPO:
     """SB3 PPO with the project's settings: the one factory for the methods' learner, `bench perf`'s
     bare PPO and the experts. Its update is `FastPPO`'s, SB3's numbers bit for bit
-    (`algorithms/core/fast_sb3.py`)."""
+    (`algorithms/core/fast_sb3.py`). `budget`: the env steps `learn` will be given (needed by a
+    learning-rate horizon)."""
     model = ppo_class("MlpPolicy", env, seed=seed, device="cpu", verbose=0, policy_kwargs=policy_kwargs(ppo_cfg),
-                      tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg),
+                      tensorboard_log=tensorboard_log, learning_rate=learning_rate(ppo_cfg, budget),
                       **{k: ppo_cfg[k] for k in PPO_KEYS if k in ppo_cfg})
     if tensorboard_log is None:
         model.set_logger(silent_logger())
@@ -230,7 +262,7 @@ def train_with_reward_model(ctx: RunContext, reward_model: RewardModel, ppo_clas
     """
     cfg = ctx.config["ppo"]
     recorder, norm = make_vec_env(ctx.task, cfg["n_envs"], ctx.seed)
-    model = make_ppo(norm, cfg, ctx.seed, ppo_class=ppo_class)
+    model = make_ppo(norm, cfg, ctx.seed, ppo_class=ppo_class, budget=ctx.budget)
     model.set_logger(configure_logger(str(ctx.tensorboard_dir), ["tensorboard"]))  # SB3's losses per rollout
     if warm_start is not None:
         warm_start(model, norm)
