@@ -13,6 +13,8 @@ from typing import Any, Callable
 import yaml
 
 from algorithms.context import RunContext
+from algorithms.core.loop import LearnerSettings
+from datasets.settings import check_settings, with_defaults
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
@@ -34,16 +36,15 @@ class Algorithm:
         Online methods also get the shared PPO settings for `env` under the key `ppo`, updated
         with the method's own `ppo:` section where its file has one (a per-method tuning).
         """
-        config = env_settings(self.config_file, env)
+        config = env_settings(self.config_file, env, self.settings)
         if not self.offline:
-            config["ppo"] = deep_merge(env_settings("ppo.yaml", env), config.get("ppo") or {})
+            config["ppo"] = deep_merge(shared_learner_settings(env), config.get("ppo") or {})
         return deep_merge(config, dict(self.overrides))
 
     def reward_model_config(self, env: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
         """`config(env)` with a probe's `--set` reward-model settings (top-level, not sections) on
         top, checked as a run's are (an unknown key, a wrong type, a value out of range:
         ValueError), so a typo cannot quietly probe the defaults."""
-        from datasets.settings import check_settings, with_defaults
         config = self.config(env)
         settable = with_defaults(self.settings, config)
         for key in overrides or {}:
@@ -55,18 +56,28 @@ class Algorithm:
         return config
 
 
-def env_settings(file: str, env: str) -> dict[str, Any]:
+def env_settings(file: str, env: str, schema: type | None = None) -> dict[str, Any]:
     """One settings file's `default:` section with its `env:` section merged on top at every depth
-    (the env's section may only change settings `default:` has, keeping their types)."""
+    (the env's section may only change settings `default:` has, keeping their types, and, given the
+    file's `schema`, set one the schema defaults: that key then enters this env's configs alone,
+    as a `--set` one does, so the other envs' run ids stay)."""
     raw = yaml.safe_load((CONFIG_DIR / file).read_text())
     section = raw.get(env) or {}
-    check_section(raw["default"], section, f"{file}, section {env}")
+    settable = with_defaults(schema, raw["default"]) if schema is not None else raw["default"]
+    check_section(settable, section, f"{file}, section {env}")
     return deep_merge(raw["default"], section)
 
 
+def shared_learner_settings(env: str) -> dict[str, Any]:
+    """ppo.yaml for `env`: the PPO learner every online method shares (checked by `LearnerSettings`)."""
+    return env_settings("ppo.yaml", env, LearnerSettings)
+
+
 def check_section(default: dict[str, Any], section: dict[str, Any], where: str) -> None:
-    """A per-env section names only settings of `default:` and gives each a value of its type (an
-    integer where a float is expected is fine): a typo fails when the spec is made, not in a run."""
+    """A per-env section names only settings of `default` (the file's `default:`, with what its
+    schema defaults) and gives each a value of its type (an integer where a float is expected is
+    fine; a setting defaulting to None takes any, `check_settings` checks it later): a typo fails
+    when the spec is made, not in a run."""
     for key, value in section.items():
         if key not in default:
             raise ValueError(f"{where}: unknown setting {key!r}; valid: {', '.join(sorted(default))}")

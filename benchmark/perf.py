@@ -24,7 +24,7 @@ import torch
 import yaml
 
 from algorithms import get_algorithm
-from algorithms.base import env_settings
+from algorithms.base import shared_learner_settings
 from algorithms.core.fast_sb3 import stock_code
 from benchmark.machine import machine
 from benchmark.overrides import Overrides
@@ -63,7 +63,7 @@ def raw_env_steps_per_s(env: str, steps: int) -> float:
 def bare_ppo_steps_per_s(env: str, steps: int) -> float:
     from algorithms.core.loop import make_ppo, make_vec_env
 
-    cfg = env_settings("ppo.yaml", env)
+    cfg = shared_learner_settings(env)
     start = time.perf_counter()  # construction counted, as it is for the algorithms
     _, norm = make_vec_env(get_task(env), cfg["n_envs"], 0)
     model = make_ppo(norm, cfg, seed=0, budget=steps)
@@ -98,7 +98,7 @@ def measure(algos: list[str], env: str, steps: int, repeats: int = 3) -> dict[st
     every row alike; ratios are taken to bare PPO's median."""
     torch.set_num_threads(1)
     np.random.seed(0)
-    ppo_cfg = env_settings("ppo.yaml", env)
+    ppo_cfg = shared_learner_settings(env)
     rollout = ppo_cfg["n_steps"] * ppo_cfg["n_envs"]
     steps = -(-steps // rollout) * rollout  # PPO learns in whole rollouts: time whole rollouts
     bare_ppo_steps_per_s(env, 512)  # warm-up: imports, allocator, MuJoCo model load

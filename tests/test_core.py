@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from algorithms.base import env_settings
+from algorithms.base import shared_learner_settings
 from algorithms.core.adversarial import discriminator_loss, interpolate_gradient_penalty, reward_from_logits
 from algorithms.core.loop import EvalSchedule, RewardLearningCallback, make_ppo, make_vec_env
 from algorithms.core.reward_model import TrueReward
@@ -21,7 +21,7 @@ def _short_hopper():
 
 def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     """Relabelling with the true reward (truncation bootstrap re-applied) must reproduce SB3 exactly."""
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
+    cfg = {**shared_learner_settings("hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
     task = _short_hopper()
     _, bare_env = make_vec_env(task, 1, seed=3)
     bare = make_ppo(bare_env, cfg, seed=3)
@@ -40,7 +40,7 @@ def test_learning_leaves_no_scratch_folder_behind(tmp_path, monkeypatch):
     """SB3's default logger makes an empty <tmp>/SB3-<time> folder per learn(); the factory's does not."""
     import tempfile
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    cfg = {**shared_learner_settings("hopper"), "n_steps": 64, "batch_size": 64, "n_epochs": 1}
     make_ppo(make_vec_env(_short_hopper(), 1, seed=0)[1], cfg, seed=0).learn(64)
     assert list(tmp_path.glob("SB3-*")) == []
 
@@ -126,10 +126,10 @@ def test_a_method_file_can_override_the_shared_ppo_settings():
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
     _, norm = make_vec_env(_short_hopper(), 1, seed=0)
-    cfg = {**env_settings("ppo.yaml", "hopper"), "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
+    cfg = {**shared_learner_settings("hopper"), "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
     model = make_ppo(norm, cfg, seed=0)
     assert [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
-    shared = env_settings("ppo.yaml", "hopper")
+    shared = shared_learner_settings("hopper")
     assert make_ppo(norm, shared, seed=0).lr_schedule(0.1) == pytest.approx(shared["learning_rate"])
     with pytest.raises(ValueError, match="learning_rate_schedule 'cosine'; valid: constant, linear"):
         make_ppo(norm, {**cfg, "learning_rate_schedule": "cosine"}, seed=0)
@@ -139,7 +139,7 @@ def test_a_learning_rate_horizon_makes_a_short_run_the_start_of_a_long_one():
     """`learning_rate_horizon`: the decay reaches 0 at that many env steps whatever the budget, so a
     300k run's rates are a 1M run's first 300k; SB3's optimiser really gets them."""
     _, norm = make_vec_env(_short_hopper(), 1, seed=0)
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 1,
+    cfg = {**shared_learner_settings("hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 1,
            "learning_rate": 3e-4, "learning_rate_schedule": "linear", "learning_rate_horizon": 1_000_000}
     short, long = (make_ppo(norm, cfg, seed=0, budget=b).lr_schedule for b in (300_000, 1_000_000))
     for steps in (0, 100_000, 299_999, 300_000):
@@ -157,7 +157,7 @@ def test_a_learning_rate_horizon_makes_a_short_run_the_start_of_a_long_one():
 
 def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
     """The throughput setting (issue 14): 16 x 128 = the paper's 2,048 transitions per rollout."""
-    cfg = env_settings("ppo.yaml", "hopper")
+    cfg = shared_learner_settings("hopper")
     assert cfg["n_envs"] * cfg["n_steps"] == 2048 and cfg["batch_size"] == 64
     _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=0)
     model = make_ppo(norm, cfg, seed=0)

@@ -9,7 +9,7 @@ import pytest
 import torch
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from algorithms.base import env_settings
+from algorithms.base import shared_learner_settings
 from algorithms.core.fast_sb3 import FastPPO, ListDummyVecEnv, direct_fused_adam_step, stock_code
 from algorithms.core.loop import make_ppo, make_vec_env
 from datasets.tasks import get_task
@@ -35,7 +35,7 @@ def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
 def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides, hand_backward, monkeypatch):
     """Both FastPPO gradients, ppo_backward's by hand and autograd's, give SB3's parameters exactly."""
     monkeypatch.setattr(FastPPO, "hand_backward", hand_backward)
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 4, "n_steps": 64, "batch_size": 32, "n_epochs": 3,
+    cfg = {**shared_learner_settings("hopper"), "n_envs": 4, "n_steps": 64, "batch_size": 32, "n_epochs": 3,
            **overrides}
     fast, stock = _trained(cfg, 3 * 256, stock=False), _trained(cfg, 3 * 256, stock=True)
     for (name, a), (_, b) in zip(fast.policy.state_dict().items(), stock.policy.state_dict().items()):
@@ -49,7 +49,7 @@ def test_fast_ppo_update_is_sb3s_bit_for_bit(overrides, hand_backward, monkeypat
 
 
 def test_the_direct_adam_step_applies_to_the_shared_setting_only():
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    cfg = {**shared_learner_settings("hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     fused, plain = _trained(cfg, 64, stock=False), _trained({**cfg, "adam_fused": False}, 64, stock=False)
     assert cfg["adam_fused"] and direct_fused_adam_step(fused.policy.optimizer) is not None  # what runs use
     assert direct_fused_adam_step(plain.policy.optimizer) is None  # plain Adam: its own step()
@@ -58,7 +58,7 @@ def test_the_direct_adam_step_applies_to_the_shared_setting_only():
 
 
 def test_the_deterministic_action_is_sb3s_predict_bit_for_bit():
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    cfg = {**shared_learner_settings("hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     model = _trained(cfg, 128, stock=False)
     rng = np.random.default_rng(0)
     for gain in (1.0, 1000.0):  # 1000: most actions beyond the action space, clipped
@@ -78,7 +78,7 @@ def test_the_rollout_forward_is_sb3s_bit_for_bit():
     """`FastActorCriticPolicy.forward` (once per env step in collect_rollouts): the same actions,
     values and log-probabilities as SB3's forward from the same draw, and it leaves torch's
     generator where SB3's leaves it."""
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    cfg = {**shared_learner_settings("hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     model = _trained(cfg, 128, stock=False)
     policy = model.policy
     assert type(policy).__name__ == "FastActorCriticPolicy"
@@ -97,7 +97,7 @@ def test_the_rollout_forward_is_sb3s_bit_for_bit():
 
 
 def test_settings_outside_the_fast_path_use_sb3s_update(monkeypatch):
-    cfg = {**env_settings("ppo.yaml", "hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    cfg = {**shared_learner_settings("hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     _, norm = make_vec_env(_short_hopper(), 2, seed=0)
     model = make_ppo(norm, cfg, seed=0)
     model.target_kl = 0.01  # SB3's early stop: not reimplemented

@@ -133,3 +133,32 @@ def test_a_per_env_section_may_only_change_existing_settings_keeping_their_types
         base.env_settings("x.yaml", "swimmer")
     with pytest.raises(ValueError, match=r"section walker2d.sac: hidden is 64; expected a list like \[64\]"):
         base.env_settings("x.yaml", "walker2d")
+
+
+def test_a_per_env_section_may_set_what_the_schema_defaults_as_set_would(tmp_path, monkeypatch):
+    """How the Table 1 campaign flips the learning-rate horizon on Hopper alone (docs/tuning.md):
+    ppo.yaml's `hopper:` sets two settings that `default:` leaves to LearnerSettings. Hopper's
+    specs then equal the runs made with the same `--set` (config and, unlabelled, run id: the
+    labelled runs can be relabelled, not rerun), and Swimmer's run ids do not move."""
+    import shutil
+
+    import algorithms.base as base
+
+    horizon = ["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"]
+    cells = [("gail", "none"), ("dida", "shuffle"), ("ppo", "none")]
+    with_set = {c: make_spec(c[0], "hopper", c[1], 0, "quick", overrides=parse_overrides(horizon)) for c in cells}
+    swimmer = {c: make_spec(c[0], "swimmer", c[1], 0, "quick") for c in cells}
+    for path in base.CONFIG_DIR.glob("*.yaml"):
+        shutil.copy(path, tmp_path)
+    with open(tmp_path / "ppo.yaml", "a") as f:
+        f.write("hopper:\n  learning_rate_schedule: linear\n  learning_rate_horizon: 1000000\n")
+    monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
+    for algo, noise in cells:
+        flipped = make_spec(algo, "hopper", noise, 0, "quick")
+        assert flipped.config == with_set[algo, noise].config and flipped.config_id == with_set[algo, noise].config_id
+        assert flipped.run_id == with_set[algo, noise].run_id
+        assert make_spec(algo, "swimmer", noise, 0, "quick").run_id == swimmer[algo, noise].run_id
+    assert base.shared_learner_settings("hopper")["learning_rate_horizon"] == 1_000_000
+    (tmp_path / "ppo.yaml").write_text((tmp_path / "ppo.yaml").read_text().replace("rate_horizon", "rate_horison"))
+    with pytest.raises(ValueError, match="ppo.yaml, section hopper: unknown setting 'learning_rate_horison'"):
+        base.shared_learner_settings("hopper")

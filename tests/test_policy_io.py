@@ -9,7 +9,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from algorithms.base import env_settings
+from algorithms.base import shared_learner_settings
 from algorithms.core.adversarial import Standardizer
 from algorithms.core.loop import make_ppo, make_vec_env
 from algorithms.mlp import mlp
@@ -29,7 +29,7 @@ def _reloaded(snapshot: PolicySnapshot, tmp_path) -> PolicySnapshot:
 
 
 def test_ppo_policy_round_trip_is_exact(tmp_path):
-    cfg = env_settings("ppo.yaml", "hopper")
+    cfg = shared_learner_settings("hopper")
     _, norm = make_vec_env(get_task("hopper"), 2, 0)
     model = make_ppo(norm, cfg, 0)
     norm.obs_rms.update(_states(500))  # statistics away from their start
