@@ -133,10 +133,11 @@ def test_whole_runs_are_identical_with_sb3s_own_code(tiny_root, use_root, tmp_pa
     """A smoke run of a method through the core, once with the fast code and once with SB3's: the
     same learning curve and final return to the last digit."""
     from benchmark.runner import run_one
+    from benchmark.overrides import parse_overrides
     from benchmark.spec import make_spec
 
     use_root(tiny_root)
-    start = {k: (str(v), v) for k, v in SAIL_SMOKE_START.items()} if algo == "sail" else None  # as the smoke sweep's
+    start = parse_overrides([f"{k}={v}" for k, v in SAIL_SMOKE_START.items()]) if algo == "sail" else None  # as the smoke sweep's
     spec = make_spec(algo, "hopper", "none", 0, "smoke", steps=3 * 2048, overrides=start)  # three PPO updates
     curves = []
     for stock in (False, True):

@@ -73,9 +73,13 @@ class LearnerSettings(PPOHyperparameters):
     log_std_init: float | None = None  # set: no orthogonal init (RL-Zoo's HalfCheetah expert)
 
     def __post_init__(self):
-        if self.learning_rate_horizon is not None and self.learning_rate_schedule != "linear":
-            raise ValueError(f"learning_rate_horizon applies to learning_rate_schedule linear only "
-                             f"(it is {self.learning_rate_schedule!r})")
+        check_horizon(self.learning_rate_schedule, self.learning_rate_horizon)
+
+
+def check_horizon(schedule: str, horizon: int | None) -> None:
+    """A learning-rate horizon only shapes the linear decay: refused beside any other schedule."""
+    if horizon is not None and schedule != "linear":
+        raise ValueError(f"learning_rate_horizon applies to learning_rate_schedule linear only (it is {schedule!r})")
 
 
 class ReturnScaler:
@@ -119,9 +123,8 @@ def learning_rate(ppo_cfg: dict[str, Any], budget: int | None = None) -> float |
         valid = ", ".join(get_args(LearningRateSchedule))
         raise ValueError(f"unknown learning_rate_schedule {schedule!r}; valid: {valid}")
     rate, horizon = ppo_cfg["learning_rate"], ppo_cfg.get("learning_rate_horizon")
+    check_horizon(schedule, horizon)
     if schedule == "constant":
-        if horizon is not None:
-            raise ValueError("learning_rate_horizon applies to learning_rate_schedule linear only")
         return rate
     if horizon is None:
         return LinearSchedule(rate, 0.0, 1.0)
