@@ -34,11 +34,14 @@ class Algorithm:
         """The resolved settings for `env`: defaults, then the env's overrides, then the variant's.
 
         Online methods also get the shared PPO settings for `env` under the key `ppo`, updated
-        with the method's own `ppo:` section where its file has one (a per-method tuning).
+        with the method's own `ppo:` section where its file has one (a per-method tuning); a null
+        there unsets a shared setting, back to `LearnerSettings`' default (GWIL keeps the constant
+        rate on Hopper, where ppo.yaml sets the decay), and the key leaves the config as if never set.
         """
         config = env_settings(self.config_file, env, self.settings)
         if not self.offline:
-            config["ppo"] = deep_merge(shared_learner_settings(env), config.get("ppo") or {})
+            learner = deep_merge(shared_learner_settings(env), config.get("ppo") or {})
+            config["ppo"] = {key: value for key, value in learner.items() if value is not None}
         return deep_merge(config, dict(self.overrides))
 
     def reward_model_config(self, env: str, overrides: dict[str, Any] | None = None) -> dict[str, Any]:

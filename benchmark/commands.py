@@ -1,4 +1,4 @@
-"""The commands about runs (`bench run`, `perf`, `report`, `eval`, `render`): parsers and handlers.
+"""The commands about runs (`bench run`, `perf`, `report`, `eval`, `render`, `relabel`): parsers and handlers.
 cli.py holds the entry point and the commands about data (list, expert, data, references)."""
 from __future__ import annotations
 
@@ -86,6 +86,14 @@ def add_commands(sub) -> None:
     rp.add_argument("--no-state-tsne", action="store_true", help="skip the state t-SNE figures (slowest)")
 
 
+    rl = sub.add_parser("relabel", help="make a labelled variant's runs the defaults' runs, where today's defaults "
+                        "are exactly what they ran (label dropped, run id recomputed; the others are named, not moved)")
+    rl.add_argument("--in", dest="store", type=Path, required=True, help="the store holding the labelled runs")
+    rl.add_argument("--label", required=True, help="the variant's label (bench run --label)")
+    rl.add_argument("--out", type=Path, help="the store to move them into (default: the same)")
+    rl.add_argument("--dry-run", action="store_true", help="list what would move and what would not; move nothing")
+
+
 def check_seed(seed: int) -> None:
     if seed < 0:
         raise UserError(f"--seed must be >= 0, got {seed}")
@@ -108,11 +116,35 @@ def cmd_report(args) -> int:
     out = (args.out or inputs[0] / "report").resolve()
     from benchmark.sweep import check_writable
     check_writable(out)
-    written, notes = build_report([p.resolve() for p in inputs], out, state_figures=not args.no_state_tsne)
+    written, notes, stale = build_report([p.resolve() for p in inputs], out, state_figures=not args.no_state_tsne)
     for path in written:
         print(path)
     for note in notes:
         print(f"bench report: skipped {note}", file=sys.stderr)
+    if stale:
+        print(f"bench report: warning, {stale}", file=sys.stderr)
+    return 0
+
+
+def cmd_relabel(args) -> int:
+    from benchmark.relabel import plan_relabel, relabel
+    from benchmark.store import RUNS_CSV
+    from benchmark.sweep import check_writable
+
+    if not (args.store / RUNS_CSV).is_file():
+        raise UserError(f"{args.store} is not a results folder (no runs.csv); pass a folder written by `bench run`")
+    out = (args.out or args.store).resolve()
+    if args.dry_run:
+        matches, refused = plan_relabel(args.store.resolve(), args.label)
+        for match in matches:
+            print(f"{match.source} -> {out / 'runs' / match.spec.run_id}")
+    else:
+        check_writable(out)
+        moved, refused = relabel(args.store.resolve(), args.label, out)
+        for path in moved:
+            print(path)
+    for line in refused:
+        print(f"bench relabel: kept {line}", file=sys.stderr)
     return 0
 
 
@@ -302,4 +334,5 @@ def cmd_render(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report, "eval": cmd_eval, "render": cmd_render}
+COMMANDS = {"run": cmd_run, "perf": cmd_perf, "report": cmd_report, "eval": cmd_eval, "render": cmd_render,
+            "relabel": cmd_relabel}

@@ -74,6 +74,17 @@ def config_id_of(spec: dict[str, Any]) -> str:
     return _digest({k: v for k, v in spec.items() if k not in ("seed", "env", "noise", "label", "overrides")})[:8]
 
 
+def canonical_schedule(config: dict[str, Any], budget: int) -> dict[str, Any]:
+    """One spelling per learning-rate schedule: a linear decay whose horizon is the run's budget is
+    the decay over the budget (`learning_rate` builds the same schedule for both), so the horizon
+    is left out and such a run keeps the id of the one made without it (a `paper` run under the
+    1M-step horizon is the run made with `learning_rate_schedule: linear` alone)."""
+    ppo = config.get("ppo")
+    if not isinstance(ppo, dict) or ppo.get("learning_rate_horizon") != budget:
+        return config
+    return {**config, "ppo": {k: v for k, v in ppo.items() if k != "learning_rate_horizon"}}
+
+
 def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: int | None = None,
               dataset: str | None = None, overrides: Overrides | None = None, label: str = "") -> RunSpec:
     """The resolved spec; `overrides` ({key: (text, value)}, `bench run --set`) change the settings
@@ -94,9 +105,10 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
     except ValueError as e:
         given = [f"--set {key}={text}" for key, (text, _) in (overrides or {}).items() if has_setting(config, key)]
         raise UserError(f"{algorithm.name} on {task.name}{' with ' + ' '.join(given) if given else ''}: {e}") from None
+    total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)
+    config = canonical_schedule(config, int(total))
     before = flatten(base)
     applied = {k: v for k, v in flatten(config).items() if k not in before or before[k] != v}
-    total = steps if steps is not None else (budget.offline_updates if algorithm.offline else budget.env_steps)
     return RunSpec(
         algo=algorithm.name, env=task.name, noise=canonical_noise(noise), seed=seed, preset=budget.name,
         budget=int(total), budget_unit="updates" if algorithm.offline else "env_steps",
@@ -105,3 +117,16 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
         dataset=dataset, dataset_sha256=dataset_fingerprint(dataset), config=config, label=label,
         overrides=applied)
 
+
+def remade_run_id(recorded: dict[str, Any]) -> str | None:
+    """The run id today's code gives the command that made a recorded run (config.json's spec:
+    its algo, env, noise, seed, preset, budget, dataset, `--set`s and label); None where that
+    command is no longer valid. A run whose id differs is stale: its settings are not what the
+    command runs now (a default changed since), so it is rerun, or relabelled (`bench relabel`)."""
+    overrides = {key: (str(value), value) for key, value in (recorded.get("overrides") or {}).items()}
+    try:
+        return make_spec(recorded["algo"], recorded["env"], recorded["noise"], recorded["seed"], recorded["preset"],
+                         steps=recorded["budget"], dataset=recorded["dataset"], overrides=overrides,
+                         label=recorded.get("label", "")).run_id
+    except (UserError, KeyError, TypeError, ValueError):
+        return None

@@ -24,10 +24,10 @@ def test_true_reward_through_the_loop_equals_bare_sb3_ppo():
     cfg = {**shared_learner_settings("hopper"), "n_steps": 256, "batch_size": 64, "n_epochs": 2}
     task = _short_hopper()
     _, bare_env = make_vec_env(task, 1, seed=3)
-    bare = make_ppo(bare_env, cfg, seed=3)
+    bare = make_ppo(bare_env, cfg, seed=3, budget=512)
     bare.learn(512)
     recorder, norm = make_vec_env(task, 1, seed=3)
-    looped = make_ppo(norm, cfg, seed=3)
+    looped = make_ppo(norm, cfg, seed=3, budget=512)
     callback = RewardLearningCallback(TrueReward(), recorder, 512, EvalSchedule([], lambda *a: None), scaler=None,
                                       timings={})
     looped.learn(512, callback=callback)
@@ -41,7 +41,7 @@ def test_learning_leaves_no_scratch_folder_behind(tmp_path, monkeypatch):
     import tempfile
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     cfg = {**shared_learner_settings("hopper"), "n_steps": 64, "batch_size": 64, "n_epochs": 1}
-    make_ppo(make_vec_env(_short_hopper(), 1, seed=0)[1], cfg, seed=0).learn(64)
+    make_ppo(make_vec_env(_short_hopper(), 1, seed=0)[1], cfg, seed=0, budget=64).learn(64)
     assert list(tmp_path.glob("SB3-*")) == []
 
 
@@ -119,18 +119,20 @@ def test_gail_gradient_penalty_keeps_the_reward_from_vanishing_on_separable_data
 
 def test_a_method_file_can_override_the_shared_ppo_settings():
     from algorithms import get_algorithm
-    gail, dida = get_algorithm("gail").config("hopper")["ppo"], get_algorithm("dida").config("hopper")["ppo"]
+    gail, dida = get_algorithm("gail").config("swimmer")["ppo"], get_algorithm("dida").config("swimmer")["ppo"]
     assert gail["learning_rate_schedule"] == "linear" and "learning_rate_schedule" not in dida
     assert {k: v for k, v in gail.items() if k != "learning_rate_schedule"} == dida  # the rest shared
 
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
     _, norm = make_vec_env(_short_hopper(), 1, seed=0)
-    cfg = {**shared_learner_settings("hopper"), "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
+    swimmer = shared_learner_settings("swimmer")  # the constant rate
+    cfg = {**swimmer, "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
     model = make_ppo(norm, cfg, seed=0)
     assert [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
-    shared = shared_learner_settings("hopper")
-    assert make_ppo(norm, shared, seed=0).lr_schedule(0.1) == pytest.approx(shared["learning_rate"])
+    assert make_ppo(norm, swimmer, seed=0).lr_schedule(0.1) == pytest.approx(swimmer["learning_rate"])
+    hopper = shared_learner_settings("hopper")  # the decay to 0 at 1M env steps (ppo.yaml)
+    assert make_ppo(norm, hopper, seed=0, budget=300_000).lr_schedule(0.0) == pytest.approx(0.7 * hopper["learning_rate"])
     with pytest.raises(ValueError, match="learning_rate_schedule 'cosine'; valid: constant, linear"):
         make_ppo(norm, {**cfg, "learning_rate_schedule": "cosine"}, seed=0)
 
@@ -160,7 +162,7 @@ def test_the_shared_setting_steps_sixteen_envs_with_fused_adam():
     cfg = shared_learner_settings("hopper")
     assert cfg["n_envs"] * cfg["n_steps"] == 2048 and cfg["batch_size"] == 64
     _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=0)
-    model = make_ppo(norm, cfg, seed=0)
+    model = make_ppo(norm, cfg, seed=0, budget=2048)
     assert model.n_envs == 16 and model.policy.optimizer.defaults["fused"] is True
-    plain = make_ppo(norm, {**cfg, "adam_fused": False}, seed=0)
+    plain = make_ppo(norm, {**cfg, "adam_fused": False}, seed=0, budget=2048)
     assert not plain.policy.optimizer.defaults["fused"]

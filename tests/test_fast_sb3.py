@@ -24,7 +24,7 @@ def _short_hopper():
 def _trained(cfg: dict, steps: int, stock: bool) -> FastPPO:
     with stock_code() if stock else nullcontext():
         _, norm = make_vec_env(_short_hopper(), cfg["n_envs"], seed=5)
-        model = make_ppo(norm, cfg, seed=5)
+        model = make_ppo(norm, cfg, seed=5, budget=steps)
         model.learn(steps)
     return model
 
@@ -53,7 +53,7 @@ def test_the_direct_adam_step_applies_to_the_shared_setting_only():
     fused, plain = _trained(cfg, 64, stock=False), _trained({**cfg, "adam_fused": False}, 64, stock=False)
     assert cfg["adam_fused"] and direct_fused_adam_step(fused.policy.optimizer) is not None  # what runs use
     assert direct_fused_adam_step(plain.policy.optimizer) is None  # plain Adam: its own step()
-    fresh = make_ppo(make_vec_env(_short_hopper(), 2, seed=0)[1], cfg, seed=0)
+    fresh = make_ppo(make_vec_env(_short_hopper(), 2, seed=0)[1], cfg, seed=0, budget=64)
     assert direct_fused_adam_step(fresh.policy.optimizer) is None  # no state yet: step() creates it
 
 
@@ -99,7 +99,7 @@ def test_the_rollout_forward_is_sb3s_bit_for_bit():
 def test_settings_outside_the_fast_path_use_sb3s_update(monkeypatch):
     cfg = {**shared_learner_settings("hopper"), "n_envs": 2, "n_steps": 32, "batch_size": 32, "n_epochs": 1}
     _, norm = make_vec_env(_short_hopper(), 2, seed=0)
-    model = make_ppo(norm, cfg, seed=0)
+    model = make_ppo(norm, cfg, seed=0, budget=64)
     model.target_kl = 0.01  # SB3's early stop: not reimplemented
     calls = []
     monkeypatch.setattr("stable_baselines3.PPO.train", lambda self: calls.append(1))

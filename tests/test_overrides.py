@@ -40,27 +40,28 @@ def test_an_override_changes_the_id_and_the_config_and_types_are_kept():
     assert floats.config["learning_rate"] == 1.0 and isinstance(floats.config["learning_rate"], float)
     # what a run of this spec trains with
     recorder, venv = make_vec_env(get_task("hopper"), 1, 0)
-    assert make_ppo(venv, short.config["ppo"], 0).n_epochs == 5
+    assert make_ppo(venv, short.config["ppo"], 0, budget=short.budget).n_epochs == 5
 
 
 def test_a_setting_left_at_its_default_can_be_set_and_only_then_enters_the_config():
-    """dida.yaml leaves ppo.learning_rate_schedule at LearnerSettings' default (constant): --set
-    may change it; the plain spec does not gain the key, so committed run ids stay."""
-    plain = make_spec("dida", "hopper", "shuffle", 0, "smoke")
+    """dida.yaml and ppo.yaml leave Swimmer's ppo.learning_rate_schedule at LearnerSettings'
+    default (constant): --set may change it; the plain spec does not gain the key, so committed
+    run ids stay."""
+    plain = make_spec("dida", "swimmer", "shuffle", 0, "smoke")
     assert "learning_rate_schedule" not in plain.config["ppo"]
-    linear = make_spec("dida", "hopper", "shuffle", 0, "smoke",
+    linear = make_spec("dida", "swimmer", "shuffle", 0, "smoke",
                        overrides=parse_overrides(["ppo.learning_rate_schedule=linear"]))
     assert linear.config["ppo"]["learning_rate_schedule"] == "linear"
     assert linear.overrides == {"ppo.learning_rate_schedule": "linear"} and linear.run_id != plain.run_id
     with pytest.raises(UserError, match="learning_rate_schedule is 'cosine'; valid: constant, linear"):
-        make_spec("dida", "hopper", "shuffle", 0, "smoke",
+        make_spec("dida", "swimmer", "shuffle", 0, "smoke",
                   overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
-    horizon = make_spec("dida", "hopper", "shuffle", 0, "smoke", overrides=parse_overrides(
+    horizon = make_spec("dida", "swimmer", "shuffle", 0, "smoke", overrides=parse_overrides(
         ["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"]))
     assert horizon.config["ppo"]["learning_rate_horizon"] == 1_000_000 and horizon.run_id != linear.run_id
     with pytest.raises(UserError, match="with --set ppo.learning_rate_horizon=1000000: .*applies to "
                                         "learning_rate_schedule linear only \\(it is 'constant'\\)"):
-        make_spec("dida", "hopper", "shuffle", 0, "smoke",
+        make_spec("dida", "swimmer", "shuffle", 0, "smoke",
                   overrides=parse_overrides(["ppo.learning_rate_horizon=1000000"]))
 
 
@@ -136,29 +137,25 @@ def test_a_per_env_section_may_only_change_existing_settings_keeping_their_types
 
 
 def test_a_per_env_section_may_set_what_the_schema_defaults_as_set_would(tmp_path, monkeypatch):
-    """How the Table 1 campaign flips the learning-rate horizon on Hopper alone (docs/tuning.md):
-    ppo.yaml's `hopper:` sets two settings that `default:` leaves to LearnerSettings. Hopper's
-    specs then equal the runs made with the same `--set` (config and, unlabelled, run id: the
-    labelled runs can be relabelled, not rerun), and Swimmer's run ids do not move."""
+    """ppo.yaml's `hopper:` sets two settings that `default:` leaves to LearnerSettings (the
+    learning-rate horizon of the Table 1 campaign, docs/tuning.md). Hopper's specs equal those of
+    the runs made with the same `--set` before (config, config id and, without the label, run id:
+    `bench relabel` moves them), Swimmer's configs do not gain the keys (their run ids stay), and
+    a typo in the section is refused by name."""
     import shutil
 
     import algorithms.base as base
 
-    horizon = ["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"]
-    cells = [("gail", "none"), ("dida", "shuffle"), ("ppo", "none")]
-    with_set = {c: make_spec(c[0], "hopper", c[1], 0, "quick", overrides=parse_overrides(horizon)) for c in cells}
-    swimmer = {c: make_spec(c[0], "swimmer", c[1], 0, "quick") for c in cells}
+    horizon = parse_overrides(["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"])
+    for algo, noise in [("gail", "none"), ("dida", "shuffle"), ("ppo", "none")]:
+        plain, with_set = (make_spec(algo, "hopper", noise, 0, "quick", overrides=o) for o in ({}, horizon))
+        assert plain.config == with_set.config and with_set.overrides == {}  # the --set changes nothing now
+        assert plain.config_id == with_set.config_id and plain.run_id == with_set.run_id
+        assert plain.config["ppo"]["learning_rate_horizon"] == 1_000_000
+        assert "learning_rate_horizon" not in make_spec(algo, "swimmer", noise, 0, "quick").config["ppo"]
     for path in base.CONFIG_DIR.glob("*.yaml"):
         shutil.copy(path, tmp_path)
-    with open(tmp_path / "ppo.yaml", "a") as f:
-        f.write("hopper:\n  learning_rate_schedule: linear\n  learning_rate_horizon: 1000000\n")
+    (tmp_path / "ppo.yaml").write_text((tmp_path / "ppo.yaml").read_text().replace("rate_horizon:", "rate_horison:"))
     monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
-    for algo, noise in cells:
-        flipped = make_spec(algo, "hopper", noise, 0, "quick")
-        assert flipped.config == with_set[algo, noise].config and flipped.config_id == with_set[algo, noise].config_id
-        assert flipped.run_id == with_set[algo, noise].run_id
-        assert make_spec(algo, "swimmer", noise, 0, "quick").run_id == swimmer[algo, noise].run_id
-    assert base.shared_learner_settings("hopper")["learning_rate_horizon"] == 1_000_000
-    (tmp_path / "ppo.yaml").write_text((tmp_path / "ppo.yaml").read_text().replace("rate_horizon", "rate_horison"))
     with pytest.raises(ValueError, match="ppo.yaml, section hopper: unknown setting 'learning_rate_horison'"):
         base.shared_learner_settings("hopper")

@@ -31,7 +31,7 @@ def _reloaded(snapshot: PolicySnapshot, tmp_path) -> PolicySnapshot:
 def test_ppo_policy_round_trip_is_exact(tmp_path):
     cfg = shared_learner_settings("hopper")
     _, norm = make_vec_env(get_task("hopper"), 2, 0)
-    model = make_ppo(norm, cfg, 0)
+    model = make_ppo(norm, cfg, 0, budget=2048)
     norm.obs_rms.update(_states(500))  # statistics away from their start
     obs = _states()
     expected = model.predict(norm.normalize_obs(obs), deterministic=True)[0]

@@ -38,5 +38,16 @@ default:
   value_hidden: [128, 128]
   activation: tanh
   normalize_reward: true
+hopper:
+  # the Table 1 campaign's schedule (adopted in session 29; docs/tuning.md, "The learning rate's
+  # schedule"): a linear decay that reaches 0 at 1M env steps whatever the budget, so a `quick` run
+  # is the first 300k steps of a `paper` one (at `paper` it is the decay over the budget, and
+  # `benchmark/spec.py` writes it so). At `quick` it lifted the Hopper cells where a seed never
+  # learned with the constant rate (PPO 0.49 -> 0.79, SAIL 0.57 -> 0.98, DIDA and TPIL under
+  # Gaussian noise 0.73 -> 0.99 and 0.74 -> 0.96); at `paper` the constant rate collapses (DIDA
+  # combined 0.51, with the decay 0.95). Not on Swimmer (2 of 6 seeds swam with it, 5 of 6 without)
+  # nor for GWIL (gwil.yaml).
+  learning_rate_schedule: linear
+  learning_rate_horizon: 1000000
 swimmer:
   gamma: 0.9999  # as for the expert: PPO plateaus near 50 on Swimmer with gamma 0.99

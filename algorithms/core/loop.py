@@ -117,7 +117,8 @@ class HorizonDecay:
 
 def learning_rate(ppo_cfg: dict[str, Any], budget: int | None = None) -> float | LinearSchedule | HorizonDecay:
     """`learning_rate`, constant or (`learning_rate_schedule: linear`) decayed to 0 at the end of
-    the budget, or at `learning_rate_horizon` env steps when that is set (then the budget is needed)."""
+    the budget, or at `learning_rate_horizon` env steps when that is set (then the budget is needed;
+    a horizon equal to it gives the budget's decay itself, so such a run is the one made without it)."""
     schedule = ppo_cfg.get("learning_rate_schedule", "constant")
     if schedule not in get_args(LearningRateSchedule):  # a caller that skipped the spec's check
         valid = ", ".join(get_args(LearningRateSchedule))
@@ -126,10 +127,10 @@ def learning_rate(ppo_cfg: dict[str, Any], budget: int | None = None) -> float |
     check_horizon(schedule, horizon)
     if schedule == "constant":
         return rate
-    if horizon is None:
-        return LinearSchedule(rate, 0.0, 1.0)
-    if budget is None:
+    if horizon is not None and budget is None:
         raise ValueError("learning_rate_horizon needs the run's budget (make_ppo's `budget`)")
+    if horizon is None or horizon == budget:  # a horizon at the budget is the budget's decay, float for float
+        return LinearSchedule(rate, 0.0, 1.0)
     return HorizonDecay(rate, budget, horizon)
 
 

@@ -90,6 +90,31 @@ def costs_markdown(runs) -> str:
     return "\n".join(lines) + "\n"
 
 
+def stale_runs(runs: pd.DataFrame) -> str | None:
+    """One line naming the runs whose recorded command today's code runs with other settings (a
+    default changed since they were made), counted per cell; None when every run is current. They
+    stay in the tables (a store made by an older version still reports), so the line says so."""
+    import json
+
+    from benchmark.spec import remade_run_id, run_id_of
+    from benchmark.store import CONFIG, run_dir
+
+    stale = []
+    for run in runs.itertuples():
+        try:
+            recorded = json.loads((run_dir(run.folder, run.run_id) / CONFIG).read_text())["spec"]
+        except (OSError, ValueError, KeyError, TypeError):
+            recorded = None
+        if recorded is None or remade_run_id(recorded) != run_id_of(recorded):
+            stale.append(f"{run.algo} {run.env}/{run.noise}")
+    if not stale:
+        return None
+    cells = pd.Series(stale).value_counts().sort_index()
+    return (f"stale runs: {len(stale)} of {len(runs)} were made with settings their command no longer runs "
+            "(rerun them, or `bench relabel` a variant that became the default); in the tables as made: "
+            + ", ".join(f"{cell} ({n})" for cell, n in cells.items()))
+
+
 def made_on(runs: pd.DataFrame) -> str:
     """Which machines made the runs, with counts, and the cells whose runs come from more than one
     recorded machine: the same spec on another CPU can give another run, so such a cell may pool
@@ -103,13 +128,13 @@ def made_on(runs: pd.DataFrame) -> str:
     return line + (f". Cells with runs from more than one machine: {', '.join(mixed)}" if mixed else "")
 
 
-def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str]]:
+def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> tuple[list[Path], list[str], str | None]:
     results: Results = load_results(folders)
     written: list[Path] = []
     notes: list[str] = []
     if results.runs.empty:
         notes.append("no finished ok runs: tables and figures skipped")
-        return written, notes
+        return written, notes, None
     table = cell_table(results.runs)
     for name, text in (("table1.md", table1_markdown(table, len(results.failed), results.refused)),
                        ("table1.tex", table1_latex(table)),
@@ -135,7 +160,9 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
     sources = ", ".join(_shown(f) for f in folders)
     machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
-    readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.", "",
+    stale = stale_runs(results.runs)
+    readme = ["# Report", f"Built by `bench report` from: {sources}.", f"{machine}.",
+              *([f"**Warning, {stale}.**"] if stale else []), "",
               *[f"- {p.relative_to(out)}" for p in written], "",
               "Skipped:" if notes else "", *[f"- {n}" for n in notes]]
     write_text(out / "README.md", "\n".join(readme) + "\n")
@@ -143,4 +170,4 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
     from benchmark.report.html import index_html
     write_text(out / "index.html", index_html(out, results.runs, sources, machine))
     written.append(out / "index.html")
-    return written, notes
+    return written, notes, stale

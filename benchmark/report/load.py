@@ -77,7 +77,8 @@ def load_results(folders: list[Path]) -> Results:
             raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
         try:
             frame = pd.read_csv(csv, keep_default_na=False, na_values={"return_mean": [""], "return_std": [""],
-                                                                       "normalized_return": [""]})
+                                                                       "normalized_return": [""]},
+                                dtype={"run_id": str, "config_id": str})  # hex ids, some all digits or "1e5..."
         except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as e:
             raise UserError(f"{csv}: unreadable runs.csv ({type(e).__name__}); rebuild it by rerunning the sweep "
                             "(`bench run` with the same arguments rewrites it from the run folders)") from None
