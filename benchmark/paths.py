@@ -13,6 +13,14 @@ def results_root() -> Path:
     return PROJECT_ROOT / "results"
 
 
+def shown_path(path: Path) -> str:
+    """A path inside the project relative to it, so a committed file names no machine's folders."""
+    try:
+        return str(Path(path).resolve().relative_to(PROJECT_ROOT))
+    except ValueError:
+        return str(path)
+
+
 def check_outside_store(path: Path) -> None:
     """Refuse an output path inside the dataset store (the data root, or the shipped store)."""
     target = Path(path).expanduser().resolve()

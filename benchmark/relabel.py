@@ -18,8 +18,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
+
+from benchmark.paths import shown_path
 from benchmark.spec import RunSpec, make_spec
-from benchmark.store import CONFIG, RESULT, base_result, is_ok, run_dir, write_runs_csv
+from benchmark.store import CONFIG, RESULT, RUNS_CSV, base_result, is_ok, run_dir, write_runs_csv
 from datasets.atomic import publish_dir, write_json
 from datasets.errors import UserError
 
@@ -78,8 +81,9 @@ def plan_relabel(store: Path, label: str) -> tuple[list[Relabel], list[str]]:
         else:
             matches.append(Relabel(folder, spec))
     if not matches and not refused:
-        labels = sorted({json.loads(c.read_text()).get("spec", {}).get("label", "") for c in (store / "runs").glob(f"*/{CONFIG}")} - {""})
-        raise UserError(f"{store}: no finished runs labelled {label!r}; labels there: {', '.join(labels) or 'none'}")
+        recorded = pd.read_csv(store / RUNS_CSV, dtype=str, keep_default_na=False).get("label", pd.Series(dtype=str))
+        labels = ", ".join(sorted(set(recorded) - {""}))
+        raise UserError(f"{store}: no finished runs labelled {label!r}; labels there: {labels or 'none'}")
     return matches, refused
 
 
@@ -100,7 +104,7 @@ def relabel(store: Path, label: str, out: Path) -> tuple[list[Path], list[str]]:
         shutil.copytree(match.source, staging)
         config = json.loads((staging / CONFIG).read_text())
         config.update(run_id=match.spec.run_id, spec=asdict(match.spec),
-                      relabelled_from={"run_id": match.source.name, "label": label, "store": str(store)})
+                      relabelled_from={"run_id": match.source.name, "label": label, "store": shown_path(store)})
         write_json(staging / CONFIG, config)
         result = json.loads((staging / RESULT).read_text())
         write_json(staging / RESULT, {**result, **base_result(match.spec)})

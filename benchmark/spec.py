@@ -121,8 +121,9 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
 def remade_run_id(recorded: dict[str, Any]) -> str | None:
     """The run id today's code gives the command that made a recorded run (config.json's spec:
     its algo, env, noise, seed, preset, budget, dataset, `--set`s and label); None where that
-    command is no longer valid. A run whose id differs is stale: its settings are not what the
-    command runs now (a default changed since), so it is rerun, or relabelled (`bench relabel`)."""
+    command is no longer valid. A run is stale where this differs from its spec's own id
+    (`run_id_of`): its settings are not what the command runs now (a default changed since), so
+    it is rerun, or relabelled (`bench relabel`)."""
     overrides = {key: (str(value), value) for key, value in (recorded.get("overrides") or {}).items()}
     try:
         return make_spec(recorded["algo"], recorded["env"], recorded["noise"], recorded["seed"], recorded["preset"],

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmark.paths import PROJECT_ROOT
+from benchmark.paths import shown_path
 from benchmark.report import figures
 from benchmark.report.load import Results, load_results, task_scores
 from benchmark.report.stats import (MIN_RUNS_FOR_INTERVAL, aggregate, bootstrap_interval, interval_informative, iqm,
@@ -67,14 +67,6 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
             else:
                 lines.append(f"| {algo} | {len(common)} | {p:.3f} {NOT_INFORMATIVE} |")
     return "\n".join(lines) + "\n"
-
-
-def _shown(path: Path) -> str:
-    """Paths inside the project relative to it, so a committed report names no machine's folders."""
-    try:
-        return str(path.resolve().relative_to(PROJECT_ROOT))
-    except ValueError:
-        return str(path)
 
 
 def costs_markdown(runs) -> str:
@@ -157,7 +149,7 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written += paths
         if note:
             notes.append(note)
-    sources = ", ".join(_shown(f) for f in folders)
+    sources = ", ".join(shown_path(f) for f in folders)
     machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
     stale = stale_runs(results.runs)
