@@ -148,7 +148,7 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
     os.environ.setdefault("BENCH_PROGRESS", progress_mode(executor.workers))  # inherited by the workers
     print(f"bench run: {len(unique)} runs, {len(unique) - len(pending)} already finished (skipped), "
           f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
-          f"{executor.workers} workers ({backend}); store {out_dir}", file=sys.stderr)
+          f"{executor.workers} worker{'s' if executor.workers != 1 else ''} ({backend}); store {out_dir}", file=sys.stderr)
     out_dir.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(out_dir)
     failures: list[dict] = []

@@ -132,7 +132,7 @@ def test_submitit_local_jobs_give_identical_results_and_record_a_dead_job(
     assert main(["run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1",
                  "--preset", "smoke", "--backend", "slurm", "--time-limit", "30", "--cpus-per-task", "1",
                  "--out", str(out)]) == 0
-    assert "2 already finished (skipped), 0 to run; 1 workers (slurm)" in capsys.readouterr().err
+    assert "2 already finished (skipped), 0 to run; 1 worker (slurm)" in capsys.readouterr().err
 
 
 def test_a_preempted_submitit_job_is_requeued_and_its_run_starts_over(tmp_path, monkeypatch):
