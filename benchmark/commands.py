@@ -85,7 +85,6 @@ def add_commands(sub) -> None:
     rp.add_argument("--out", type=Path, help="report folder (default: DIR/report for one input)")
     rp.add_argument("--no-state-tsne", action="store_true", help="skip the state t-SNE figures (slowest)")
 
-
     rl = sub.add_parser("relabel", help="make a labelled variant's runs the defaults' runs, where today's defaults "
                         "are exactly what they ran (label dropped, run id recomputed; the others are named, not moved)")
     rl.add_argument("--in", dest="store", type=Path, required=True, help="the store holding the labelled runs")

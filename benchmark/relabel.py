@@ -49,7 +49,8 @@ def differences(recorded: dict[str, Any], spec: RunSpec) -> list[str]:
     from benchmark.overrides import flatten
 
     now = asdict(spec)
-    out = [k for k in recorded if k not in NAMING and k != "config" and recorded[k] != now.get(k)]
+    fields = sorted((set(recorded) | set(now)) - {*NAMING, "config"})
+    out = [k for k in fields if recorded.get(k) != now.get(k)]
     old, new = flatten(recorded.get("config", {})), flatten(now["config"])
     out += [f"config.{k}" for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
     return out

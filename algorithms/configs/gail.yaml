@@ -9,4 +9,4 @@ default:
   batch_size: 256
   gradient_penalty: 1.0  # zero-centred, on expert-imitator interpolates (10 stood still: docs/tuning.md)
   ppo:
-    learning_rate_schedule: linear  # 3e-4 down to 0 at the end of the budget
+    learning_rate_schedule: linear  # 3e-4 down to 0 at the end of the budget (on Hopper at 1M env steps: ppo.yaml)
