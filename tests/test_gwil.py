@@ -308,6 +308,7 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
     instead: the test above). With the first rollout's unit (a random policy's states, about half
     the expert's spread) the half-size motion is what earns, and the expert's own episode nothing."""
     from algorithms.base import env_settings
+    from algorithms.gwil import GwilSettings
     from datasets.anchor import random_episodes
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
@@ -319,7 +320,7 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
     standing = _episodes_batch(_standing(clean.episodes[0], 0))
     paid = {}
     for unit in ("expert", "first_rollout"):
-        cfg = {**env_settings("gwil.yaml", "hopper"), "imitator_unit": unit}
+        cfg = {**env_settings("gwil.yaml", "hopper", GwilSettings), "imitator_unit": unit}
         model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
         model.rewards(first)
         model.update(first, 0.0)
@@ -329,7 +330,7 @@ def test_the_shipped_defaults_pay_the_experts_size_however_long_the_imitator_sta
             model.update(standing, 0.0)
         after = model.rewards(probe)
         paid[unit] = [(r[:1000].sum(), r[1000:2000].sum(), r[2000:].sum()) for r in (before, after)]
-    assert env_settings("gwil.yaml", "hopper")["imitator_unit"] == "expert"
+    assert env_settings("gwil.yaml", "hopper", GwilSettings)["imitator_unit"] == "expert"
     for expert_sum, half_sum, standing_sum in paid["expert"]:
         assert expert_sum > 300 and expert_sum > 10 * half_sum and expert_sum > 1000 * standing_sum, paid["expert"]
     assert paid["expert"][1] == pytest.approx(paid["expert"][0])  # a fixed unit: standing changes nothing
@@ -342,6 +343,7 @@ def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...], 
     hop in place) and a hold of the first state earn, per 1,000 steps, against demonstration 0, in
     a first rollout (where the defaults' ramped sorted-state term is still off)."""
     from algorithms.base import env_settings
+    from algorithms.gwil import GwilSettings
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
     expert = clean.episodes[1]
@@ -350,7 +352,7 @@ def _paid_expert_in_place_and_standing(setting: str, values: tuple[float, ...], 
                             _standing(clean.episodes[0], 0))
     paid = {}
     for value in values:
-        cfg = {**env_settings("gwil.yaml", "hopper"), **fixed, setting: value}
+        cfg = {**env_settings("gwil.yaml", "hopper", GwilSettings), **fixed, setting: value}
         model = GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, cfg, others, gamma=0.99)
         rewards = model.rewards(batch)
         paid[value] = [rewards[k * 1000:(k + 1) * 1000].sum() for k in range(3)]
@@ -391,10 +393,11 @@ def test_the_sorted_term_ramps_in_and_the_demonstrations_reference_moves_with_it
     alone's), at 60% half its weight and from 80% its full weight, each time paying what a model
     built at that constant weight pays (its demonstrations' reference recomputed with it)."""
     from algorithms.base import env_settings
+    from algorithms.gwil import GwilSettings
     clean = noisy_demonstrations("hopper", "none", seed=0, episodes=5)
     others = [(e.states[:-1], e.actions) for e in clean.episodes[2:5]]
     batch = _episodes_batch((clean.episodes[1].states[:-1], clean.episodes[1].actions), _standing(clean.episodes[0], 0))
-    defaults = {**env_settings("gwil.yaml", "hopper"), **CONSTANT_WEIGHT}
+    defaults = {**env_settings("gwil.yaml", "hopper", GwilSettings), **CONSTANT_WEIGHT}
 
     def model(**cfg) -> GwilRewardModel:
         return GwilRewardModel(clean.episodes[0].states[:-1], clean.episodes[0].actions, {**defaults, **cfg},

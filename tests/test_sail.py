@@ -27,7 +27,7 @@ def hopper_model():
                             (space.low, space.high), cfg, seed=0)
     ppo_cfg = {**ppo_settings(), "n_steps": 256, "batch_size": 64, "n_epochs": 1}
     recorder, norm = make_vec_env(task, 1, seed=0)
-    ppo = make_ppo(norm, ppo_cfg, seed=0, ppo_class=RegularisedPPO)
+    ppo = make_ppo(norm, ppo_cfg, seed=0, ppo_class=RegularisedPPO, budget=300_000)
     return model, ppo, norm, task
 
 
@@ -41,7 +41,7 @@ def test_next_state_vae_beats_predicting_no_change(hopper_model):
 
 def test_warm_start_pulls_the_policy_to_the_prior_and_hooks_the_regulariser(hopper_model):
     model, ppo, norm, task = hopper_model
-    fresh = make_ppo(norm, {**ppo_settings(), "n_steps": 256, "batch_size": 64}, seed=0)
+    fresh = make_ppo(norm, {**ppo_settings(), "n_steps": 256, "batch_size": 64}, seed=0, budget=300_000)
     model.attach(ppo, norm, task, seed=0)
     obs = torch.as_tensor(norm.normalize_obs(model.expert_raw.numpy()), dtype=torch.float32)
     prior = model.prior_actions(model.expert_raw)
