@@ -21,7 +21,7 @@ from typing import Any
 import pandas as pd
 
 from benchmark.paths import shown_path
-from benchmark.spec import RunSpec, make_spec
+from benchmark.spec import RunSpec, remade_spec
 from benchmark.store import CONFIG, RESULT, RUNS_CSV, base_result, is_ok, run_dir, write_runs_csv
 from datasets.atomic import publish_dir, write_json
 from datasets.errors import UserError
@@ -34,14 +34,6 @@ NAMING = ("label", "overrides")
 class Relabel:
     source: Path  # the labelled run's folder
     spec: RunSpec  # the defaults' spec it matches
-
-
-def default_spec(recorded: dict[str, Any]) -> RunSpec:
-    """The spec `bench run` gives the recorded run's algo, env, noise, seed and preset today, with
-    no `--set` and no label (its budget and dataset as recorded, so a `--steps` or `--dataset` run
-    is compared with the same command)."""
-    return make_spec(recorded["algo"], recorded["env"], recorded["noise"], recorded["seed"], recorded["preset"],
-                     steps=recorded["budget"], dataset=recorded["dataset"])
 
 
 def differences(recorded: dict[str, Any], spec: RunSpec) -> list[str]:
@@ -73,7 +65,7 @@ def plan_relabel(store: Path, label: str) -> tuple[list[Relabel], list[str]]:
             continue
         title = f"{recorded['algo']} {recorded['env']} {recorded['noise']} seed{recorded['seed']} ({folder.name})"
         try:
-            spec = default_spec(recorded)
+            spec = remade_spec(recorded, as_default=True)
         except UserError as e:
             refused.append(f"{title}: its spec can no longer be made ({e})")
             continue

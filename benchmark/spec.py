@@ -118,16 +118,22 @@ def make_spec(algo: str, env: str, noise: str, seed: int, preset: str, steps: in
         overrides=applied)
 
 
+def remade_spec(recorded: dict[str, Any], as_default: bool = False) -> RunSpec:
+    """The spec today's code gives the command that made a recorded run (config.json's spec: its
+    algo, env, noise, seed, preset, budget, dataset, `--set`s and label); `as_default`: the same
+    command without the `--set`s and the label (what `bench relabel` compares a variant with)."""
+    recorded_sets = {} if as_default else recorded.get("overrides") or {}
+    overrides = {key: (str(value), value) for key, value in recorded_sets.items()}
+    return make_spec(recorded["algo"], recorded["env"], recorded["noise"], recorded["seed"], recorded["preset"],
+                     steps=recorded["budget"], dataset=recorded["dataset"], overrides=overrides,
+                     label="" if as_default else recorded.get("label", ""))
+
+
 def remade_run_id(recorded: dict[str, Any]) -> str | None:
-    """The run id today's code gives the command that made a recorded run (config.json's spec:
-    its algo, env, noise, seed, preset, budget, dataset, `--set`s and label); None where that
-    command is no longer valid. A run is stale where this differs from its spec's own id
-    (`run_id_of`): its settings are not what the command runs now (a default changed since), so
-    it is rerun, or relabelled (`bench relabel`)."""
-    overrides = {key: (str(value), value) for key, value in (recorded.get("overrides") or {}).items()}
+    """`remade_spec`'s run id; None where the recorded command is no longer valid. A run is stale
+    where this differs from its spec's own id (`run_id_of`): its settings are not what the
+    command runs now (a default changed since), so it is rerun, or relabelled (`bench relabel`)."""
     try:
-        return make_spec(recorded["algo"], recorded["env"], recorded["noise"], recorded["seed"], recorded["preset"],
-                         steps=recorded["budget"], dataset=recorded["dataset"], overrides=overrides,
-                         label=recorded.get("label", "")).run_id
+        return remade_spec(recorded).run_id
     except (UserError, KeyError, TypeError, ValueError):
         return None
