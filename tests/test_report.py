@@ -1,4 +1,7 @@
-"""`bench report` on a small committed results folder (made by `bench run --preset smoke`)."""
+"""`bench report` on a small committed results folder, made by `bench run --preset smoke` (remade in
+session 30 when its runs had gone stale: `bench run --algo dida,gail,bc,dida-no-das --env hopper --noise
+none,shuffle,gaussian:sigma=0.5,gaussian:sigma=1 --seeds 2 --preset smoke --out DIR`, then DIR without
+tb/, log.txt and policy files; the figures asserted below are that store's)."""
 import hashlib
 import json
 import shutil
@@ -111,7 +114,7 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
     changed = _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec["config"]["ppo"].update(n_epochs=5))
     run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
     md = (mixed / "report" / "table1.md").read_text()
-    assert "| hopper | shuffle | 136.8 ± 82.4 | configs differ ‡ |" in md  # refused, not averaged
+    assert "| hopper | shuffle | 145.9 ± 11.0 | configs differ ‡ |" in md  # refused, not averaged
     refused = md.split("## Cells refused")[1]
     assert "hopper / shuffle / gail" in refused and changed in refused
     table = pd.read_csv(mixed / "report" / "table1.csv")
@@ -131,14 +134,19 @@ def test_the_report_names_the_machines_that_made_its_runs(tmp_path):
     store = tmp_path / "machines"
     shutil.copytree(FIXTURE, store)
     runs = pd.read_csv(store / "runs.csv")
-    for seed, cpu in ((0, "CPU A"), (1, "CPU B")):
-        run_id = runs[(runs.algo == "gail") & (runs.noise == "shuffle") & (runs.seed == seed)].run_id.item()
+    made_on = set()
+    for algo, seed, cpu in (("gail", 0, "CPU A"), ("gail", 1, "CPU B"), ("bc", 0, None)):
+        run_id = runs[(runs.algo == algo) & (runs.noise == "shuffle") & (runs.seed == seed)].run_id.item()
         path = store / "runs" / run_id / "config.json"
-        path.write_text(json.dumps({**json.loads(path.read_text()), "machine": cpu}))
+        config = json.loads(path.read_text())
+        made_on.add(config.pop("machine"))
+        path.write_text(json.dumps(config if cpu is None else {**config, "machine": cpu}))  # None: from before
+    (fixture_machine,) = made_on  # the fixture was made on one machine
     run_bench("report", "--in", str(store), "--no-state-tsne", check=True)
     readme = (store / "report" / "README.md").read_text()
-    assert "Runs made on: not recorded (made before config.json named the machine) (30); CPU A (1); CPU B (1). " \
-           "Cells with runs from more than one machine: gail hopper/shuffle" in readme, readme
+    assert f"Runs made on: {fixture_machine} (29); CPU A (1); CPU B (1); " \
+           "not recorded (made before config.json named the machine) (1). " \
+           "Cells with runs from more than one machine: gail hopper/shuffle." in readme, readme  # unrecorded is no machine
 
 
 def test_missing_data_is_skipped_with_a_note(tmp_path):
