@@ -36,7 +36,8 @@ def test_report_from_the_fixture(tmp_path):
     md = (out / "table1.md").read_text()
     assert "| dida | gail | bc | dida-no-das |" in md  # the paper's order, then the rest
     assert "Coverage of the paper's Table 1: 6 of 72 cells (dida 2 of 12, gwil 0 of 12, sail 0 of 12, " \
-           "tpil 0 of 12, gail 2 of 12, bc 2 of 12)" in md
+           "tpil 0 of 12, gail 2 of 12, bc 2 of 12). By preset, each method's defaults only: `smoke` 6 of 72 " \
+           "(dida 2 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 2 of 12, bc 2 of 12)." in md
     table = pd.read_csv(out / "table1.csv")
     assert set(table.seeds) == {2}
     page = (out / "index.html").read_text()  # one self-contained page: nothing fetched, no scripts
@@ -218,3 +219,17 @@ def test_a_committed_report_links_no_git_ignored_logs(tmp_path):
     from benchmark.report.html import committed
     assert committed(Path(__file__).parent.parent / "results" / "report")  # tracked: logs are ignored there
     assert not committed(tmp_path)  # outside the repository: a local report links everything
+
+
+def test_coverage_by_preset_counts_each_methods_defaults_at_that_preset():
+    """A campaign at one budget sees its own progress: a labelled variant fills no cell, and a cell
+    filled at `quick` does not count at `paper`; `paper` comes first."""
+    from benchmark.report.tables import defaults_coverage_by_preset
+
+    table = pd.DataFrame([("hopper", "none", "dida", "paper", ""), ("hopper", "shuffle", "dida", "quick", ""),
+                          ("hopper", "none", "gail", "quick", ""), ("hopper", "shuffle", "gail", "paper", "short"),
+                          ("hopper", "gaussian:sigma=0.5", "gail", "paper", "")],  # not a Table 1 cell
+                         columns=["env", "noise", "algo", "preset", "label"])
+    assert defaults_coverage_by_preset(table) == (
+        "`paper` 1 of 72 (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 0 of 12, bc 0 of 12); "
+        "`quick` 2 of 72 (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 1 of 12, bc 0 of 12)")

@@ -56,7 +56,8 @@ def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Long table: env, noise, algo, seeds, return mean/std, normalised mean/std, paper, difference."""
     runs = runs.assign(stands_still=standing_flags(runs))
     grouped = runs.groupby(["env", "noise", "algo"])
-    table = grouped.agg(seeds=("seed", "nunique"), standing=("stands_still", "sum"),
+    table = grouped.agg(preset=("preset", "first"), label=("label", "first"),  # one of each per column
+                        seeds=("seed", "nunique"), standing=("stands_still", "sum"),
                         return_mean=("return_mean", "mean"),
                         return_std=("return_mean", lambda x: x.std(ddof=0)),
                         normalized_mean=("normalized_return", "mean"),
@@ -91,6 +92,17 @@ def coverage(table: pd.DataFrame) -> tuple[int, int, dict[str, tuple[int, int]]]
     per_method = {m: (sum(1 for c in filled if c[2] == m), sum(1 for c in cells if c[2] == m))
                   for m in PAPER_METHOD_ORDER}
     return len(filled), len(cells), per_method
+
+
+def defaults_coverage_by_preset(table: pd.DataFrame) -> str:
+    """Coverage again, per preset and with each method's defaults only (no `[label]` variant), so
+    that a campaign at one budget shows how far it has come: 'paper 26 of 72 (dida 6 of 12, ...)'."""
+    parts = []
+    for preset in sorted(table.preset.unique(), key=lambda p: (p != "paper", p)):
+        filled, cells, per_method = coverage(table[(table.preset == preset) & (table.label == "")])
+        per = ", ".join(f"{m} {k} of {n}" for m, (k, n) in per_method.items())
+        parts.append(f"`{preset}` {filled} of {cells} ({per})")
+    return "; ".join(parts)
 
 
 def noise_label(noise: str) -> str:
@@ -238,7 +250,8 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
         f"return) and another method is in the row. "
         f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
-        f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}).",
+        f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}). "
+        f"By preset, each method's defaults only: {defaults_coverage_by_preset(table)}.",
         _experts_line(envs),
         f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives "
         f"{LIVING_FRACTION:.0%} of the horizon or more on average without moving forward, "
