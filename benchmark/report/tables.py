@@ -54,7 +54,8 @@ def row_order(cells) -> list[tuple[str, str]]:
 
 def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
     """Long table: env, noise, algo, seeds, return mean/std, normalised mean/std, paper, difference."""
-    runs = runs.assign(stands_still=standing_flags(runs))
+    runs = runs.assign(stands_still=standing_flags(runs),
+                       label=runs.get("label", ""), preset=runs.get("preset", ""))  # "": not recorded
     grouped = runs.groupby(["env", "noise", "algo"])
     table = grouped.agg(preset=("preset", "first"), label=("label", "first"),  # one of each per column
                         seeds=("seed", "nunique"), standing=("stands_still", "sum"),
