@@ -53,7 +53,8 @@ def row_order(cells) -> list[tuple[str, str]]:
 
 
 def cell_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """Long table: env, noise, algo, seeds, return mean/std, normalised mean/std, paper, difference."""
+    """Long table: env, noise, algo (the column), its preset and label, seeds, return mean/std,
+    normalised mean/std, paper, difference."""
     runs = runs.assign(stands_still=standing_flags(runs),
                        label=runs.get("label", ""), preset=runs.get("preset", ""))  # "": not recorded
     grouped = runs.groupby(["env", "noise", "algo"])
