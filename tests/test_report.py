@@ -37,7 +37,7 @@ def test_report_from_the_fixture(tmp_path):
     assert "| dida | gail | bc | dida-no-das |" in md  # the paper's order, then the rest
     assert "Coverage of the paper's Table 1: 6 of 72 cells (dida 2 of 12, gwil 0 of 12, sail 0 of 12, " \
            "tpil 0 of 12, gail 2 of 12, bc 2 of 12). By preset, each method's defaults only: `smoke` 6 of 72 " \
-           "(dida 2 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 2 of 12, bc 2 of 12)." in md
+           "cells (dida 2 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 2 of 12, bc 2 of 12)." in md
     table = pd.read_csv(out / "table1.csv")
     assert set(table.seeds) == {2}
     page = (out / "index.html").read_text()  # one self-contained page: nothing fetched, no scripts
@@ -231,5 +231,5 @@ def test_coverage_by_preset_counts_each_methods_defaults_at_that_preset():
                           ("hopper", "gaussian:sigma=0.5", "gail", "paper", "")],  # not a Table 1 cell
                          columns=["env", "noise", "algo", "preset", "label"])
     assert defaults_coverage_by_preset(table) == (
-        "`paper` 1 of 72 (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 0 of 12, bc 0 of 12); "
-        "`quick` 2 of 72 (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 1 of 12, bc 0 of 12)")
+        "`paper` 1 of 72 cells (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 0 of 12, bc 0 of 12); "
+        "`quick` 2 of 72 cells (dida 1 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 1 of 12, bc 0 of 12)")

@@ -85,26 +85,22 @@ def paper_normalized(env: str, paper_return: float) -> float:
     return task.normalize(paper_return, task.paper_expert_return)
 
 
-def coverage(table: pd.DataFrame) -> tuple[int, int, dict[str, tuple[int, int]]]:
-    """Cells of the paper's Table 1 that these results fill (a cell counts once, whatever columns
-    of its method fill it): (filled, 72, {method: (filled, 12)})."""
+def coverage_text(table: pd.DataFrame) -> str:
+    """Cells of the paper's Table 1 that these results fill, a cell counted once whatever columns
+    of its method fill it: '26 of 72 cells (dida 6 of 12, gwil 1 of 12, ...)'."""
     paper = paper_table()
     cells = set(zip(paper.env, paper.noise, paper.method))
     filled = cells & set(zip(table.env, table.noise, table.algo.map(base_method)))
-    per_method = {m: (sum(1 for c in filled if c[2] == m), sum(1 for c in cells if c[2] == m))
-                  for m in PAPER_METHOD_ORDER}
-    return len(filled), len(cells), per_method
+    per_method = ", ".join(f"{m} {sum(1 for c in filled if c[2] == m)} of {sum(1 for c in cells if c[2] == m)}"
+                           for m in PAPER_METHOD_ORDER)
+    return f"{len(filled)} of {len(cells)} cells ({per_method})"
 
 
 def defaults_coverage_by_preset(table: pd.DataFrame) -> str:
     """Coverage again, per preset and with each method's defaults only (no `[label]` variant), so
-    that a campaign at one budget shows how far it has come: 'paper 26 of 72 (dida 6 of 12, ...)'."""
-    parts = []
-    for preset in sorted(table.preset.unique(), key=lambda p: (p != "paper", p)):
-        filled, cells, per_method = coverage(table[(table.preset == preset) & (table.label == "")])
-        per = ", ".join(f"{m} {k} of {n}" for m, (k, n) in per_method.items())
-        parts.append(f"`{preset}` {filled} of {cells} ({per})")
-    return "; ".join(parts)
+    that a campaign at one budget shows how far it has come: '`paper` 26 of 72 cells (...)'."""
+    return "; ".join(f"`{preset}` {coverage_text(table[(table.preset == preset) & (table.label == '')])}"
+                     for preset in sorted(table.preset.unique(), key=lambda p: (p != "paper", p)))
 
 
 def noise_label(noise: str) -> str:
@@ -238,8 +234,6 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
             out.append([env, noise_label(noise), *cells])
         return out
 
-    filled, cells, per_method = coverage(table)
-    per = ", ".join(f"{m} {k} of {n}" for m, (k, n) in per_method.items())
     seeds = sorted(table.seeds.unique())
     paper = paper_columns(table)
     paper_algos = method_order(paper.algo)
@@ -252,7 +246,7 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
         f"return) and another method is in the row. "
         f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
-        f"Coverage of the paper's Table 1: {filled} of {cells} cells ({per}). "
+        f"Coverage of the paper's Table 1: {coverage_text(table)}. "
         f"By preset, each method's defaults only: {defaults_coverage_by_preset(table)}.",
         _experts_line(envs),
         f"{STANDING_MARK}k/n: k of the cell's n seeds stand still (the final policy lives "
