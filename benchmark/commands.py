@@ -287,8 +287,9 @@ def cmd_run(args) -> int:
     if args.dry_run:
         from benchmark.costs import other_machine_note
         from benchmark.sweep import dry_run
-        print(dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers)))
-        if note := other_machine_note():
+        plan, priced_elsewhere = dry_run(specs, out.resolve(), options.get("array_parallelism", args.workers))
+        print(plan)
+        if priced_elsewhere and (note := other_machine_note()):
             print(note, file=sys.stderr)
         return 0
     return run_sweep(specs, out.resolve(), args.workers, args.backend, options)

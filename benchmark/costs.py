@@ -6,11 +6,14 @@ core-seconds per unit; the numbers come from `bench perf --whole-run` (env steps
 without its own measurement is priced as the measured method that shares its settings file (an
 ablation of DIDA costs what DIDA costs); anything else at the slowest measured method, so
 estimates err high.
-`cost_table` reports what the runs themselves paid, from their `wall_s`.
+`cost_table` reports what the runs themselves paid, from their `wall_s`, and `StorePrices` prices
+a resumed campaign from what its own store's runs paid on this machine, where it has some.
 """
 from __future__ import annotations
 
 from functools import lru_cache
+from pathlib import Path
+from statistics import median
 
 import pandas as pd
 import yaml
@@ -62,8 +65,8 @@ def other_machine_note() -> str | None:
     here = machine()
     if here == measured_on():
         return None
-    return (f"note: this machine ({here}) did not measure these prices, so they are a rough guide here; "
-            "`bench perf --whole-run --save-costs` measures its own")
+    return (f"note: this machine ({here}) did not measure the prices in benchmark/configs/costs.yaml, so "
+            "they are a rough guide here; `bench perf --whole-run --save-costs` measures its own")
 
 
 def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
@@ -74,3 +77,38 @@ def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
     per_run = online.assign(rate=online.wall_s.astype(float) * 1e5 / online.env_steps.astype(float))
     return (per_run.groupby(["algo", "env"]).agg(runs=("rate", "size"), core_s_per_100k_env_steps=("rate", "median"))
             .reset_index())
+
+
+def run_rate(result: dict) -> float:
+    """What a finished run paid per budget unit: core-seconds (its wall time, one core) per env step
+    (online) or per update (offline)."""
+    units = result["env_steps"] if result["budget_unit"] == "env_steps" else result["budget"]
+    return float(result["wall_s"]) / max(1.0, float(units))
+
+
+class StorePrices:
+    """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
+    method, label, env and preset that this machine made, the median of what they paid per unit;
+    otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus priced from its
+    own evidence: prices measured on another CPU carry over only roughly (on the AMD EPYC VM TPIL's
+    `paper` runs took 4x the Intel Xeon VM's price)."""
+
+    def __init__(self, out_dir: Path) -> None:
+        from benchmark.machine import machine
+        from benchmark.store import finished_results, run_dir, run_identity
+
+        here = machine()
+        rates: dict[tuple, list[float]] = {}
+        for run_id, result in (finished_results(out_dir) if out_dir.exists() else {}).items():
+            if result.get("status") == "ok" and run_identity(run_dir(out_dir, run_id))["machine"] == here:
+                key = (result["algo"], result.get("label", ""), result["env"], result.get("preset"))
+                rates.setdefault(key, []).append(run_rate(result))
+        self.rates = {key: (median(values), len(values)) for key, values in rates.items()}
+
+    def local(self, spec) -> tuple[float, int] | None:
+        """(median core-seconds per unit, runs it comes from) for `spec`'s kind of run, or None."""
+        return self.rates.get((spec.algo, spec.label, spec.env, spec.preset))
+
+    def core_seconds(self, spec) -> float:
+        local = self.local(spec)
+        return spec.budget * local[0] if local else core_seconds(spec.algo, spec.budget, spec.budget_unit)

@@ -86,30 +86,41 @@ def check_datasets(specs: list[RunSpec]) -> None:
         noisy_demonstrations(env, "none", 0, None, dataset)
 
 
-def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> str:
-    """What a sweep would run and what it would cost, each run priced from its method's measured
-    whole-run throughput (`benchmark/costs.py`; `bench perf --whole-run` measures yours)."""
-    from benchmark.costs import core_seconds, measured_on
+def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, bool]:
+    """What a sweep would run and what it would cost, and whether any price came from another
+    machine. A run is priced from the store's own finished runs of its kind made on this machine
+    where there are some, else from its method's measured whole-run throughput
+    (`benchmark/costs.py`; `bench perf --whole-run` measures yours)."""
+    from benchmark.costs import StorePrices, measured_on
 
     unique = list({s.run_id: s for s in specs}.values())
     done = finished_results(out_dir) if out_dir.exists() else {}
     pending = [s for s in unique if not is_ok(done.get(s.run_id, {}))]
     env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
-    cost = {s.run_id: core_seconds(s.algo, s.budget, s.budget_unit) for s in pending}
+    prices = StorePrices(out_dir)
+    cost = {s.run_id: prices.core_seconds(s) for s in pending}
+    local = {s.run_id: prices.local(s) for s in pending}
     lines = [f"  {s.run_id}  {s.title}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
+             + (f" (from {local[s.run_id][1]} here)" if local[s.run_id] else "")
              for s in pending]
     per_algo: dict[str, float] = {}
     for s in pending:
         per_algo[s.algo] = per_algo.get(s.algo, 0.0) + cost[s.run_id]
     if per_algo:
         lines.append("  per method: " + ", ".join(f"{a} {c / 3600:.1f} core-h" for a, c in sorted(per_algo.items())))
+    n_local = sum(1 for v in local.values() if v)
     core_h = sum(cost.values()) / 3600
+    source = f"method from whole runs measured on {measured_on()}"
+    if n_local:
+        source = (f"run from this store's finished runs of its method, label, env and preset made on this machine "
+                  f"({n_local} of {len(pending)}, marked 'from N here')"
+                  + (f", else per {source}" if n_local < len(pending) else ""))
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
                  f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {workers} workers), priced per "
-                 f"method from whole runs measured on {measured_on()}; store {out_dir}")
-    return "\n".join(lines)
+                 f"{source}; store {out_dir}")
+    return "\n".join(lines), n_local < len(pending)
 
 
 def check_writable(out_dir: Path) -> None:

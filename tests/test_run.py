@@ -253,6 +253,29 @@ def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_
     assert not out.exists()
 
 
+def test_dry_run_prices_a_resumed_store_from_its_own_runs_here(tiny_root, tmp_path):
+    """A store that already holds BC `quick` runs made on this machine prices the pending ones from
+    them (60 s per 20k updates here), says so per run, and needs no other-machine note."""
+    import json
+
+    from benchmark.machine import machine
+
+    out = tmp_path / "store"
+    folder = out / "runs" / "0123456789abcdef"
+    folder.mkdir(parents=True)
+    (folder / "config.json").write_text(json.dumps({"machine": machine(), "spec": {"label": ""}}))
+    (folder / "result.json").write_text(json.dumps({"algo": "bc", "env": "hopper", "preset": "quick", "label": "",
+                                                    "status": "ok", "budget_unit": "updates", "budget": 20_000,
+                                                    "env_steps": 0, "wall_s": 60.0}))
+    proc = run_bench("run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1",
+                     "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
+    lines = proc.stdout.strip().splitlines()
+    assert [line.split("  ")[-1] for line in lines[:2]] == ["~1 core-min (from 1 here)"] * 2
+    assert lines[-2] == "  per method: bc 0.0 core-h"
+    assert "2 would start" in lines[-1] and "this machine (2 of 2, marked 'from N here'); store" in lines[-1]
+    assert "note:" not in proc.stderr
+
+
 def test_seeds_overrides_a_suites_seed_count(tmp_path):
     """`--suite gail-gaussian-scale` has 3 seeds x 3 sigmas; `--seeds 1` keeps the grid, one seed."""
     base = ["run", "--suite", "gail-gaussian-scale", "--preset", "smoke", "--out", str(tmp_path / "s"), "--dry-run"]
