@@ -70,13 +70,21 @@ def other_machine_note() -> str | None:
 
 
 def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """Core-seconds per 100k env steps per method, from the runs' own wall time (one core each)."""
+    """What the runs paid per method, env and machine, from their own wall time (one core each):
+    median core-seconds per 100k env steps (online methods) or per 1k updates (offline ones). Machines
+    stay apart, since a price carries over between CPUs only roughly; "" is a run made before
+    config.json named its machine."""
+    columns = ["algo", "env", "machine", "unit", "runs", "core_s"]
+    runs = runs.assign(machine=runs["machine"].fillna("") if "machine" in runs else "")
     online = runs[(runs.budget_unit == "env_steps") & (runs.env_steps > 0)]
-    if online.empty:
-        return pd.DataFrame(columns=["algo", "env", "runs", "core_s_per_100k_env_steps"])
-    per_run = online.assign(rate=online.wall_s.astype(float) * 1e5 / online.env_steps.astype(float))
-    return (per_run.groupby(["algo", "env"]).agg(runs=("rate", "size"), core_s_per_100k_env_steps=("rate", "median"))
-            .reset_index())
+    offline = runs[runs.budget_unit == "updates"]
+    parts = [frame.assign(unit=unit, rate=frame.wall_s.astype(float) * scale / frame[units].astype(float))
+             for frame, unit, units, scale in ((online, "100k env steps", "env_steps", 1e5),
+                                               (offline, "1k updates", "budget", 1e3)) if not frame.empty]
+    if not parts:
+        return pd.DataFrame(columns=columns)
+    return (pd.concat(parts).groupby(["algo", "env", "machine", "unit"])
+            .agg(runs=("rate", "size"), core_s=("rate", "median")).reset_index()[columns])
 
 
 def run_rate(result: dict) -> float:

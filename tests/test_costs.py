@@ -27,12 +27,16 @@ def test_an_unmeasured_variant_costs_what_its_method_costs():
     assert core_seconds("dida-no-sar", 100_000, "env_steps") == pytest.approx(online["dida"])
 
 
-def test_cost_table_from_wall_time():
-    runs = pd.DataFrame({"algo": ["gail", "gail", "bc"], "env": ["hopper"] * 3,
-                         "budget_unit": ["env_steps"] * 2 + ["updates"], "env_steps": [300_000, 200_000, 0],
-                         "wall_s": [120.0, 100.0, 60.0]})
-    table = cost_table(runs)
-    assert table.to_dict("records") == [{"algo": "gail", "env": "hopper", "runs": 2, "core_s_per_100k_env_steps": 45.0}]
+def test_cost_table_from_wall_time_per_machine():
+    runs = pd.DataFrame({"algo": ["gail", "gail", "gail", "bc"], "env": ["hopper"] * 4,
+                         "machine": ["CPU A", "CPU A", "CPU B", "CPU A"],
+                         "budget_unit": ["env_steps"] * 3 + ["updates"], "env_steps": [300_000, 200_000, 100_000, 0],
+                         "budget": [300_000, 200_000, 100_000, 20_000], "wall_s": [120.0, 100.0, 90.0, 60.0]})
+    assert cost_table(runs).to_dict("records") == [
+        {"algo": "bc", "env": "hopper", "machine": "CPU A", "unit": "1k updates", "runs": 1, "core_s": 3.0},
+        {"algo": "gail", "env": "hopper", "machine": "CPU A", "unit": "100k env steps", "runs": 2, "core_s": 45.0},
+        {"algo": "gail", "env": "hopper", "machine": "CPU B", "unit": "100k env steps", "runs": 1, "core_s": 90.0}]
+    assert cost_table(runs.drop(columns="machine")).machine.tolist() == ["", ""]
 
 
 def test_estimates_on_another_machine_say_so(monkeypatch):

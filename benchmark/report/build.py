@@ -70,15 +70,16 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
 
 
 def costs_markdown(runs) -> str:
-    """What the runs paid: core-seconds per 100k env steps per method and env, from `wall_s`."""
+    """What the runs paid per method, env and machine, from `wall_s` (benchmark/costs.py)."""
     from benchmark.costs import cost_table
 
-    table = cost_table(runs)
     lines = ["# Cost of the runs", "",
-             "Core-seconds per 100k env steps (median over runs of wall_s x 100k / env_steps; each run "
-             "used one core, evaluation included). Runs that shared a loaded machine read slower.", "",
-             "| method | env | runs | core-s per 100k env steps |", "|---|---|---|---|"]
-    lines += [f"| {r.algo} | {r.env} | {r.runs} | {r.core_s_per_100k_env_steps:.0f} |" for r in table.itertuples()]
+             "Core-seconds per 100k env steps (online methods) or per 1k updates (BC): the median over runs of "
+             "wall_s over the budget spent, each run on one core, evaluation included, per machine (a price "
+             "carries over between CPUs only roughly). Runs that shared a loaded machine read slower.", "",
+             "| method | env | machine | runs | core-s | per |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r.algo} | {r.env} | {r.machine or 'not recorded'} | {r.runs} | {r.core_s:.0f} | {r.unit} |"
+              for r in cost_table(runs).itertuples()]
     return "\n".join(lines) + "\n"
 
 
