@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
-from statistics import median
 
 import pandas as pd
 import yaml
@@ -69,53 +68,52 @@ def other_machine_note() -> str | None:
             "they are a rough guide here; `bench perf --whole-run --save-costs` measures its own")
 
 
-def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """What the runs paid per method, env and machine, from their own wall time (one core each):
-    median core-seconds per 100k env steps (online methods) or per 1k updates (offline ones). Machines
-    stay apart, since a price carries over between CPUs only roughly; "" is a run made before
-    config.json named its machine."""
-    columns = ["algo", "env", "machine", "unit", "runs", "core_s"]
+UNITS = {"env_steps": ("100k env steps", "env_steps", 1e5), "updates": ("1k updates", "budget", 1e3)}  # unit, column, size
+
+
+def cost_table(runs: pd.DataFrame, by: tuple[str, ...] = ("algo", "env", "machine")) -> pd.DataFrame:
+    """What the runs paid, from their own wall time (one core each): median core-seconds per 100k
+    env steps (online methods) or per 1k updates (offline ones), per method, env and machine by
+    default. Machines stay apart, since a price carries over between CPUs only roughly; "" is a run
+    made before config.json named its machine."""
+    columns = [*by, "unit", "runs", "core_s"]
     runs = runs.assign(machine=runs["machine"].fillna("") if "machine" in runs else "")
-    online = runs[(runs.budget_unit == "env_steps") & (runs.env_steps > 0)]
-    offline = runs[runs.budget_unit == "updates"]
-    parts = [frame.assign(unit=unit, rate=frame.wall_s.astype(float) * scale / frame[units].astype(float))
-             for frame, unit, units, scale in ((online, "100k env steps", "env_steps", 1e5),
-                                               (offline, "1k updates", "budget", 1e3)) if not frame.empty]
+    parts = []
+    for budget_unit, (unit, spent, size) in UNITS.items():
+        frame = runs[(runs.budget_unit == budget_unit) & (runs[spent] > 0)]
+        if not frame.empty:
+            parts.append(frame.assign(unit=unit, rate=frame.wall_s.astype(float) * size / frame[spent].astype(float)))
     if not parts:
         return pd.DataFrame(columns=columns)
-    return (pd.concat(parts).groupby(["algo", "env", "machine", "unit"])
+    return (pd.concat(parts).groupby([*by, "unit"])
             .agg(runs=("rate", "size"), core_s=("rate", "median")).reset_index()[columns])
-
-
-def run_rate(result: dict) -> float:
-    """What a finished run paid per budget unit: core-seconds (its wall time, one core) per env step
-    (online) or per update (offline)."""
-    units = result["env_steps"] if result["budget_unit"] == "env_steps" else result["budget"]
-    return float(result["wall_s"]) / max(1.0, float(units))
 
 
 class StorePrices:
     """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
-    method, label, env and preset that this machine made, the median of what they paid per unit;
-    otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus priced from its
-    own evidence: prices measured on another CPU carry over only roughly (on the AMD EPYC VM TPIL's
-    `paper` runs took 4x the Intel Xeon VM's price)."""
+    method, label, env and preset that this machine made, the median of what they paid per unit
+    (`cost_table`); otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus
+    priced from its own evidence: prices measured on another CPU carry over only roughly (on the AMD
+    EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
+
+    KEY = ("algo", "label", "env", "preset")
 
     def __init__(self, out_dir: Path) -> None:
         from benchmark.machine import machine
         from benchmark.store import finished_results, run_dir, run_identity
 
-        here = machine()
-        rates: dict[tuple, list[float]] = {}
-        for run_id, result in (finished_results(out_dir) if out_dir.exists() else {}).items():
-            if result.get("status") == "ok" and run_identity(run_dir(out_dir, run_id))["machine"] == here:
-                key = (result["algo"], result.get("label", ""), result["env"], result.get("preset"))
-                rates.setdefault(key, []).append(run_rate(result))
-        self.rates = {key: (median(values), len(values)) for key, values in rates.items()}
+        results = finished_results(out_dir) if out_dir.exists() else {}
+        runs = pd.DataFrame([{"label": "", **result, "machine": run_identity(run_dir(out_dir, run_id))["machine"]}
+                             for run_id, result in results.items()],
+                            columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s"])
+        here = runs[(runs.status == "ok") & (runs.machine == machine())]
+        per_unit = {unit: size for unit, _, size in UNITS.values()}
+        self.rates = {tuple(row[k] for k in self.KEY): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
+                      for _, row in cost_table(here, by=self.KEY).iterrows()}
 
     def local(self, spec) -> tuple[float, int] | None:
         """(median core-seconds per unit, runs it comes from) for `spec`'s kind of run, or None."""
-        return self.rates.get((spec.algo, spec.label, spec.env, spec.preset))
+        return self.rates.get(tuple(getattr(spec, k) for k in self.KEY))
 
     def core_seconds(self, spec) -> float:
         local = self.local(spec)
