@@ -98,13 +98,11 @@ class StorePrices:
 
     KEY = ("algo", "label", "env", "preset")
 
-    def __init__(self, out_dir: Path) -> None:
+    def __init__(self, finished: list[dict]) -> None:
+        """`finished`: the store's finished runs, each its result.json with the machine that made it."""
         from benchmark.machine import machine
-        from benchmark.store import finished_results, run_dir, run_identity
 
-        results = finished_results(out_dir) if out_dir.exists() else {}
-        runs = pd.DataFrame([{"label": "", **result, "machine": run_identity(run_dir(out_dir, run_id))["machine"]}
-                             for run_id, result in results.items()],
+        runs = pd.DataFrame([{"label": "", "machine": "", **result} for result in finished],
                             columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s"])
         here = runs[(runs.status == "ok") & (runs.machine == machine())]
         per_unit = {unit: size for unit, _, size in UNITS.values()}

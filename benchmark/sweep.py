@@ -13,7 +13,7 @@ from benchmark.overrides import Overrides, check_overrides
 from benchmark.paths import check_outside_store, writable_folder
 from benchmark.progress import format_duration, progress_mode
 from benchmark.spec import RunSpec, make_spec
-from benchmark.store import finished_results, is_ok, remove_stale_staging, write_runs_csv
+from benchmark.store import finished_results, is_ok, remove_stale_staging, run_dir, run_identity, write_runs_csv
 from datasets.errors import UserError, unknown
 from datasets.noise import PAPER_NOISES, parse_noise, split_noises
 from datasets.settings import with_defaults
@@ -98,7 +98,8 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
     pending = [s for s in unique if not is_ok(done.get(s.run_id, {}))]
     env_steps = sum(s.budget for s in pending if s.budget_unit == "env_steps")
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
-    prices = StorePrices(out_dir)
+    prices = StorePrices([{**result, "machine": run_identity(run_dir(out_dir, run_id))["machine"]}
+                          for run_id, result in done.items()])
     cost = {s.run_id: prices.core_seconds(s) for s in pending}
     local = {s.run_id: prices.local(s) for s in pending}
     lines = [f"  {s.run_id}  {s.title}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"

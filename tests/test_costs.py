@@ -1,6 +1,5 @@
 """Run prices come from each method's measured whole-run cost (benchmark/configs/costs.yaml), or from
 what a store's own runs paid on this machine, and the report's cost table from the runs' own wall time."""
-import json
 from types import SimpleNamespace
 
 import pandas as pd
@@ -49,30 +48,23 @@ def test_estimates_on_another_machine_say_so(monkeypatch):
                                            "did not measure the prices in benchmark/configs/costs.yaml")
 
 
-def _finished_run(store, run_id: str, machine: str, **result) -> None:
-    folder = store / "runs" / run_id
-    folder.mkdir(parents=True)
-    (folder / "config.json").write_text(json.dumps({"machine": machine, "spec": {"label": result.get("label", "")}}))
-    (folder / "result.json").write_text(json.dumps({"status": "ok", "label": "", "preset": "paper",
-                                                    "budget_unit": "env_steps", **result}))
-
-
-def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine(tmp_path):
+def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
     """The median of what the store's runs of one kind paid per unit here; runs another machine
     made, other envs, presets, labels and failed runs do not count; anything else as costs.yaml."""
     from benchmark.costs import StorePrices
     from benchmark.machine import machine
 
-    here, store = machine(), tmp_path / "store"
-    for i, wall in enumerate((500.0, 600.0, 900.0)):  # per 1M env steps: median 600 s
-        _finished_run(store, f"a{i}", here, algo="tpil", env="hopper", env_steps=1_000_000, budget=1_000_000, wall_s=wall)
-    _finished_run(store, "b", "Another CPU, 2 cores", algo="tpil", env="hopper", env_steps=1_000_000, wall_s=50.0)
-    _finished_run(store, "c", here, algo="tpil", env="hopper", env_steps=1_000_000, wall_s=1.0, status="failed")
-    _finished_run(store, "d", here, algo="tpil", env="hopper", env_steps=1_000_000, wall_s=1.0, preset="quick")
-    _finished_run(store, "e", here, algo="tpil", env="hopper", env_steps=1_000_000, wall_s=1.0, label="short")
-    _finished_run(store, "f", here, algo="bc", env="hopper", budget_unit="updates", env_steps=0, budget=100_000,
-                  wall_s=300.0)
-    prices = StorePrices(store)
+    here = machine()
+
+    def run(**result):
+        return {"status": "ok", "label": "", "preset": "paper", "budget_unit": "env_steps", "algo": "tpil",
+                "env": "hopper", "env_steps": 1_000_000, "budget": 1_000_000, "machine": here, **result}
+
+    finished = [run(wall_s=wall) for wall in (500.0, 600.0, 900.0)]  # per 1M env steps: median 600 s
+    finished += [run(wall_s=50.0, machine="Another CPU, 2 cores"), run(wall_s=1.0, status="failed"),
+                 run(wall_s=1.0, preset="quick"), run(wall_s=1.0, label="short"),
+                 run(algo="bc", budget_unit="updates", env_steps=0, budget=100_000, wall_s=300.0)]
+    prices = StorePrices(finished)
 
     def spec(**kw):
         return SimpleNamespace(**{"algo": "tpil", "label": "", "env": "hopper", "preset": "paper",
@@ -85,4 +77,4 @@ def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine(tmp_path):
     for other in (spec(env="swimmer"), spec(algo="gail"), spec(label="long")):
         assert prices.local(other) is None
         assert prices.core_seconds(other) == pytest.approx(core_seconds(other.algo, other.budget, "env_steps"))
-    assert StorePrices(tmp_path / "missing").rates == {}
+    assert StorePrices([]).rates == {}
