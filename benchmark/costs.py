@@ -12,7 +12,6 @@ a resumed campaign from what its own store's runs paid on this machine, where it
 from __future__ import annotations
 
 from functools import lru_cache
-from pathlib import Path
 
 import pandas as pd
 import yaml
