@@ -108,10 +108,10 @@ class StorePrices:
         self.rates = {tuple(row[k] for k in self.KEY): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
                       for _, row in cost_table(here, by=self.KEY).iterrows()}
 
-    def local(self, spec) -> tuple[float, int] | None:
-        """(median core-seconds per unit, runs it comes from) for `spec`'s kind of run, or None."""
-        return self.rates.get(tuple(getattr(spec, k) for k in self.KEY))
-
-    def core_seconds(self, spec) -> float:
-        local = self.local(spec)
-        return spec.budget * local[0] if local else core_seconds(spec.algo, spec.budget, spec.budget_unit)
+    def price(self, spec) -> tuple[float, int]:
+        """(core-seconds for `spec`'s whole budget, how many of this machine's finished runs the price
+        comes from: 0 where it comes from `configs/costs.yaml`)."""
+        local = self.rates.get(tuple(getattr(spec, k) for k in self.KEY))
+        if local:
+            return spec.budget * local[0], local[1]
+        return core_seconds(spec.algo, spec.budget, spec.budget_unit), 0

@@ -100,17 +100,17 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
     updates = sum(s.budget for s in pending if s.budget_unit == "updates")
     prices = StorePrices([{**result, "machine": run_identity(run_dir(out_dir, run_id))["machine"]}
                           for run_id, result in done.items()])
-    cost = {s.run_id: prices.core_seconds(s) for s in pending}
-    local = {s.run_id: prices.local(s) for s in pending}
+    priced = {s.run_id: prices.price(s) for s in pending}
+    cost = {run_id: core_s for run_id, (core_s, _) in priced.items()}
     lines = [f"  {s.run_id}  {s.title}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
-             + (f" (from {local[s.run_id][1]} here)" if local[s.run_id] else "")
+             + (f" (from {priced[s.run_id][1]} here)" if priced[s.run_id][1] else "")
              for s in pending]
     per_algo: dict[str, float] = {}
     for s in pending:
         per_algo[s.algo] = per_algo.get(s.algo, 0.0) + cost[s.run_id]
     if per_algo:
         lines.append("  per method: " + ", ".join(f"{a} {c / 3600:.1f} core-h" for a, c in sorted(per_algo.items())))
-    n_local = sum(1 for v in local.values() if v)
+    n_local = sum(1 for _, n_here in priced.values() if n_here)
     core_h = sum(cost.values()) / 3600
     source = f"method from whole runs measured on {measured_on()}"
     if n_local:

@@ -70,11 +70,10 @@ def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
         return SimpleNamespace(**{"algo": "tpil", "label": "", "env": "hopper", "preset": "paper",
                                   "budget": 1_000_000, "budget_unit": "env_steps", **kw})
 
-    assert prices.local(spec()) == (pytest.approx(6e-4), 3)
-    assert prices.core_seconds(spec(budget=300_000)) == pytest.approx(180.0)
-    assert prices.core_seconds(spec(algo="bc", budget=20_000, budget_unit="updates")) == pytest.approx(60.0)
-    assert prices.local(spec(preset="quick")) == (pytest.approx(1e-6), 1)  # each preset its own
+    assert prices.price(spec()) == (pytest.approx(600.0), 3)
+    assert prices.price(spec(budget=300_000)) == (pytest.approx(180.0), 3)
+    assert prices.price(spec(algo="bc", budget=20_000, budget_unit="updates")) == (pytest.approx(60.0), 1)
+    assert prices.price(spec(preset="quick")) == (pytest.approx(1.0), 1)  # each preset its own
     for other in (spec(env="swimmer"), spec(algo="gail"), spec(label="long")):
-        assert prices.local(other) is None
-        assert prices.core_seconds(other) == pytest.approx(core_seconds(other.algo, other.budget, "env_steps"))
+        assert prices.price(other) == (pytest.approx(core_seconds(other.algo, other.budget, "env_steps")), 0)
     assert StorePrices([]).rates == {}
