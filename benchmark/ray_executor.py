@@ -51,6 +51,10 @@ class RayExecutor:
             if self.address:
                 ray.init(address=self.address, log_to_driver=False, logging_level=logging.WARNING)
             else:
+                # Ray starts its workers at nice 15; beside other work (a second sweep, the tests) a
+                # run then gets a sliver of a core (an import of torch took 94 s instead of 5), so
+                # its wall_s, and the prices made from it, would not be the local backend's.
+                os.environ.setdefault("RAY_worker_niceness", "0")
                 ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
                          logging_level=logging.WARNING)
         except (ConnectionError, RuntimeError, ValueError) as e:

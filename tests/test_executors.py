@@ -86,10 +86,11 @@ def test_ray_finishes_a_sweep_begun_locally_identically_and_records_a_dead_worke
         local_store, tmp_path, monkeypatch, capsys):
     ray_executor = pytest.importorskip("benchmark.ray_executor")  # needs the ray extra
     run_remote = ray_executor._run_remote
-    out, doomed, attempts = tmp_path / "ray", _doomed(), tmp_path / "attempts"
-    attempts.mkdir()
+    out, doomed, attempts, niceness = tmp_path / "ray", _doomed(), tmp_path / "attempts", tmp_path / "niceness"
+    attempts.mkdir(), niceness.mkdir()
 
     def crash_the_doomed(spec):
+        (niceness / spec.run_id).write_text(str(os.nice(0)))
         if spec.run_id == doomed.run_id:
             (attempts / str(os.getpid())).touch()
             os._exit(1)
@@ -104,6 +105,9 @@ def test_ray_finishes_a_sweep_begun_locally_identically_and_records_a_dead_worke
     assert_same_runs(out, local_store)
     assert_recorded_failed(out, "WorkerCrashedError")
     assert len(list(attempts.iterdir())) == 2  # tried, retried once (MAX_RETRIES), given up
+    # the runs had the priority the local backend's would have (Ray's default, nice 15, made this
+    # test take 8 minutes beside the rest of the suite instead of 1)
+    assert {p.read_text() for p in niceness.iterdir()} == {str(os.nice(0))}
     # the CLI resumes it: only the failed run is left
     assert main(["run", *GRID, "--backend", "ray", "--out", str(out), "--dry-run"]) == 0
     assert "3 already finished, 1 would start" in capsys.readouterr().out
