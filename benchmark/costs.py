@@ -6,7 +6,8 @@ core-seconds per unit; the numbers come from `bench perf --whole-run` (env steps
 without its own measurement is priced as the measured method that shares its settings file (an
 ablation of DIDA costs what DIDA costs); anything else at the slowest measured method, so
 estimates err high.
-`cost_table` reports what the runs themselves paid, from their `wall_s`, and `StorePrices` prices
+`cost_table` reports what the runs themselves paid, from their `cpu_s` (their `wall_s` before runs
+recorded it), and `StorePrices` prices
 a resumed campaign from what its own store's runs paid on this machine, where it has some.
 """
 from __future__ import annotations
@@ -71,27 +72,32 @@ UNITS = {"env_steps": ("100k env steps", "env_steps", 1e5), "updates": ("1k upda
 
 
 def cost_table(runs: pd.DataFrame, by: tuple[str, ...] = ("algo", "env", "machine")) -> pd.DataFrame:
-    """What the runs paid, from their own wall time (one core each): median core-seconds per 100k
-    env steps (online methods) or per 1k updates (offline ones), per method, env and machine by
-    default. Machines stay apart, since a price carries over between CPUs only roughly; "" is a run
-    made before config.json named its machine."""
-    columns = [*by, "unit", "runs", "core_s"]
-    runs = runs.assign(machine=runs["machine"].fillna("") if "machine" in runs else "")
+    """What the runs paid (one core each): median core-seconds per 100k env steps (online methods)
+    or per 1k updates (offline ones), per method, env and machine by default. `clock` says what was
+    timed: "cpu", the run's own CPU time, which other work beside it does not inflate, or "wall" for
+    runs made before they recorded it (beside other runs their wall time read up to 2x high); the
+    two are never pooled. Machines stay apart, since a price carries over between CPUs only
+    roughly; "" is a run made before config.json named its machine."""
+    columns = [*by, "unit", "clock", "runs", "core_s"]
+    cpu_s = runs["cpu_s"].astype(float) if "cpu_s" in runs else pd.Series(float("nan"), index=runs.index)
+    runs = runs.assign(machine=runs["machine"].fillna("") if "machine" in runs else "",
+                       clock=cpu_s.notna().map({True: "cpu", False: "wall"}),
+                       paid_s=cpu_s.fillna(runs["wall_s"].astype(float)))
     parts = []
     for budget_unit, (unit, spent, size) in UNITS.items():
         frame = runs[(runs.budget_unit == budget_unit) & (runs[spent] > 0)]
         if not frame.empty:
-            parts.append(frame.assign(unit=unit, rate=frame.wall_s.astype(float) * size / frame[spent].astype(float)))
+            parts.append(frame.assign(unit=unit, rate=frame.paid_s * size / frame[spent].astype(float)))
     if not parts:
         return pd.DataFrame(columns=columns)
-    return (pd.concat(parts).groupby([*by, "unit"])
+    return (pd.concat(parts).groupby([*by, "unit", "clock"])
             .agg(runs=("rate", "size"), core_s=("rate", "median")).reset_index()[columns])
 
 
 class StorePrices:
     """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
     method, label, env and preset that this machine made, the median of what they paid per unit
-    (`cost_table`); otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus
+    (`cost_table`; from their CPU time where any of them recorded it); otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus
     priced from its own evidence: prices measured on another CPU carry over only roughly (on the AMD
     EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
 
@@ -102,11 +108,13 @@ class StorePrices:
         from benchmark.machine import machine
 
         runs = pd.DataFrame([{"label": "", "machine": "", **result} for result in finished],
-                            columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s"])
+                            columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s",
+                                     "cpu_s"])
         here = runs[(runs.status == "ok") & (runs.machine == machine())]
         per_unit = {unit: size for unit, _, size in UNITS.values()}
+        paid = cost_table(here, by=self.KEY).sort_values("clock", ascending=False)  # "wall" first: "cpu" wins
         self.rates = {tuple(row[k] for k in self.KEY): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
-                      for _, row in cost_table(here, by=self.KEY).iterrows()}
+                      for _, row in paid.iterrows()}
 
     def price(self, spec) -> tuple[float, int]:
         """(core-seconds for `spec`'s whole budget, how many of this machine's finished runs the price

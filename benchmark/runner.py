@@ -159,7 +159,7 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
     (`side_by_side_eval=False`: the previous evaluation's cost, for `bench perf --baseline` only.)"""
     staging = staging_folder(spec, out_dir)
     write_json(staging / CONFIG, run_config(spec))
-    start = time.time()
+    start, cpu_start = time.time(), time.process_time()
     seed_everything(spec.seed)
     ctx = None
     result = base_result(spec)
@@ -193,7 +193,10 @@ def run_one(spec: RunSpec, out_dir: Path, side_by_side_eval: bool = True) -> dic
         if ctx is not None:
             ctx.close()
     result["wall_s"] = round(time.time() - start, 2)
-    if result["status"] == "ok":  # where the wall time went: reward model, evaluation (bench perf --whole-run)
+    if result["status"] == "ok":
+        # what the run paid in core-seconds whatever ran beside it (one thread: cpu_s <= wall_s)
+        result["cpu_s"] = round(time.process_time() - cpu_start, 2)
+        # where the wall time went: reward model, evaluation (bench perf --whole-run)
         result["time_split_s"] = {k: round(v, 2) for k, v in sorted(ctx.timings.items())}
     write_json(staging / RESULT, result)
     return publish_run(staging, run_dir(out_dir, spec.run_id), result)

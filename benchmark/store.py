@@ -32,7 +32,7 @@ RUNS_CSV = "runs.csv"
 RUNS_CSV_COLUMNS = ["run_id", "algo", "label", "config_id", "env", "noise", "seed", "status",
                     "return_mean", "return_std", "normalized_return", "best_return", "best_normalized_return",
                     "env_steps", "forward_displacement", "forward_velocity", "stands_still",
-                    "budget", "budget_unit", "preset", "wall_s", "error"]
+                    "budget", "budget_unit", "preset", "wall_s", "cpu_s", "error"]
 
 
 def run_dir(out_dir: Path | str, run_id: str) -> Path:

@@ -32,10 +32,18 @@ def test_cost_table_from_wall_time_per_machine():
                          "budget_unit": ["env_steps"] * 3 + ["updates"], "env_steps": [300_000, 200_000, 100_000, 0],
                          "budget": [300_000, 200_000, 100_000, 20_000], "wall_s": [120.0, 100.0, 90.0, 60.0]})
     assert cost_table(runs).to_dict("records") == [
-        {"algo": "bc", "env": "hopper", "machine": "CPU A", "unit": "1k updates", "runs": 1, "core_s": 3.0},
-        {"algo": "gail", "env": "hopper", "machine": "CPU A", "unit": "100k env steps", "runs": 2, "core_s": 45.0},
-        {"algo": "gail", "env": "hopper", "machine": "CPU B", "unit": "100k env steps", "runs": 1, "core_s": 90.0}]
+        {"algo": "bc", "env": "hopper", "machine": "CPU A", "unit": "1k updates", "clock": "wall", "runs": 1,
+         "core_s": 3.0},
+        {"algo": "gail", "env": "hopper", "machine": "CPU A", "unit": "100k env steps", "clock": "wall", "runs": 2,
+         "core_s": 45.0},
+        {"algo": "gail", "env": "hopper", "machine": "CPU B", "unit": "100k env steps", "clock": "wall", "runs": 1,
+         "core_s": 90.0}]
     assert cost_table(runs.drop(columns="machine")).machine.tolist() == ["", ""]
+    # a run's CPU time where it recorded one, never pooled with the wall time of runs that did not
+    timed = cost_table(runs.assign(cpu_s=[60.0, None, None, 30.0])).to_dict("records")
+    assert [(r["algo"], r["machine"], r["clock"], r["runs"], r["core_s"]) for r in timed] == [
+        ("bc", "CPU A", "cpu", 1, 1.5), ("gail", "CPU A", "cpu", 1, 20.0), ("gail", "CPU A", "wall", 1, 50.0),
+        ("gail", "CPU B", "wall", 1, 90.0)]
 
 
 def test_estimates_on_another_machine_say_so(monkeypatch):
@@ -77,3 +85,6 @@ def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
     for other in (spec(env="swimmer"), spec(algo="gail"), spec(label="long")):
         assert prices.price(other) == (pytest.approx(core_seconds(other.algo, other.budget, "env_steps")), 0)
     assert StorePrices([]).rates == {}
+    # where some of them recorded their CPU time, that is the price (never a median mixing the two)
+    timed = StorePrices([*finished, run(wall_s=2000.0, cpu_s=400.0)])
+    assert timed.price(spec()) == (pytest.approx(400.0), 1)

@@ -1,4 +1,4 @@
-"""`bench run --backend local|ray|slurm`: the same store, byte for byte (but wall_s), on every
+"""`bench run --backend local|ray|slurm`: the same store, byte for byte (but wall_s and cpu_s), on every
 backend; resume across backends; a worker that dies; a preempted job; missing extras; bad input.
 The slurm backend runs on submitit's local executor (BENCH_SUBMITIT_CLUSTER=local)."""
 import json
@@ -34,14 +34,14 @@ def _doomed():
 
 
 def _store(out: Path, run_ids: list[str]) -> tuple[pd.DataFrame, dict, dict]:
-    """runs.csv rows as text, result.json per run (both without wall_s, result.json without its time
+    """runs.csv rows as text, result.json per run (both without wall_s and cpu_s, result.json without its time
     split) and metrics.csv bytes per run."""
-    runs = pd.read_csv(out / "runs.csv", dtype=str, keep_default_na=False).drop(columns="wall_s")
+    runs = pd.read_csv(out / "runs.csv", dtype=str, keep_default_na=False).drop(columns=["wall_s", "cpu_s"])
     runs = runs[runs.run_id.isin(run_ids)].reset_index(drop=True)
     results, metrics = {}, {}
     for run_id in run_ids:
         results[run_id] = json.loads((out / "runs" / run_id / "result.json").read_text())
-        results[run_id].pop("wall_s"), results[run_id].pop("time_split_s", None)
+        results[run_id].pop("wall_s"), results[run_id].pop("cpu_s"), results[run_id].pop("time_split_s", None)
         metrics[run_id] = (out / "runs" / run_id / "metrics.csv").read_bytes()
     return runs, results, metrics
 

@@ -40,8 +40,8 @@ def test_report_from_the_fixture(tmp_path):
            "cells (dida 2 of 12, gwil 0 of 12, sail 0 of 12, tpil 0 of 12, gail 2 of 12, bc 2 of 12)." in md
     machine = "AMD EPYC, 2 cores, Linux, torch 2.13.0+cpu, 1 thread"  # the fixture's
     costs = (out / "costs.md").read_text().splitlines()
-    assert f"| bc | hopper | {machine} | 8 | 12 | 1k updates |" in costs  # offline: per update
-    assert f"| gail | hopper | {machine} | 8 | 184 | 100k env steps |" in costs
+    assert f"| bc | hopper | {machine} | 8 | 12 | 1k updates | wall |" in costs  # offline: per update
+    assert f"| gail | hopper | {machine} | 8 | 184 | 100k env steps | wall |" in costs  # made before cpu_s
     table = pd.read_csv(out / "table1.csv")
     assert set(table.seeds) == {2}
     page = (out / "index.html").read_text()  # one self-contained page: nothing fetched, no scripts

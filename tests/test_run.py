@@ -196,6 +196,7 @@ def test_same_spec_same_result(tiny_root, use_root, tmp_path):
         assert run_sweep([spec], tmp_path / name, workers=1) == 0
     ra, rb = (json.loads((tmp_path / n / "runs" / spec.run_id / "result.json").read_text()) for n in "ab")
     for r in (ra, rb):
+        assert 0 < r.pop("cpu_s") <= r["wall_s"] + 0.01  # one thread: no more CPU time than wall time
         r.pop("wall_s"), r.pop("time_split_s")
     assert ra == rb
     ma, mb = ((tmp_path / n / "runs" / spec.run_id / "metrics.csv").read_text() for n in "ab")

@@ -70,16 +70,19 @@ def stats_markdown(runs: pd.DataFrame, reference: str = "dida") -> str:
 
 
 def costs_markdown(runs) -> str:
-    """What the runs paid per method, env and machine, from `wall_s` (benchmark/costs.py)."""
+    """What the runs paid per method, env and machine, from `cpu_s` or, for runs made before it
+    was recorded, `wall_s` (benchmark/costs.py)."""
     from benchmark.costs import cost_table
 
     lines = ["# Cost of the runs", "",
              "Core-seconds per 100k env steps (online methods) or per 1k updates (BC): the median over runs of "
-             "wall_s over the budget spent, each run on one core, evaluation included, per machine (a price "
-             "carries over between CPUs only roughly). Runs that shared a loaded machine read slower.", "",
-             "| method | env | machine | runs | core-s | per |", "|---|---|---|---|---|---|"]
-    lines += [f"| {r.algo} | {r.env} | {r.machine or 'not recorded'} | {r.runs} | {r.core_s:.0f} | {r.unit} |"
-              for r in cost_table(runs).itertuples()]
+             "what a run paid over the budget it spent, each run on one core, evaluation included, per machine "
+             "(a price carries over between CPUs only roughly). Timed by: `cpu`, the run's own CPU time (`cpu_s`), "
+             "which runs beside it do not inflate; `wall`, its wall time (`wall_s`), for runs made before "
+             "they recorded CPU time: those that shared a loaded machine read slower. The two are never pooled.", "",
+             "| method | env | machine | runs | core-s | per | timed by |", "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.algo} | {r.env} | {r.machine or 'not recorded'} | {r.runs} | {r.core_s:.0f} | {r.unit} "
+              f"| {r.clock} |" for r in cost_table(runs).itertuples()]
     return "\n".join(lines) + "\n"
 
 
