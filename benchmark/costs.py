@@ -79,7 +79,8 @@ def cost_table(runs: pd.DataFrame, by: tuple[str, ...] = ("algo", "env", "machin
     two are never pooled. Machines stay apart, since a price carries over between CPUs only
     roughly; "" is a run made before config.json named its machine."""
     columns = [*by, "unit", "clock", "runs", "core_s"]
-    cpu_s = runs["cpu_s"].astype(float) if "cpu_s" in runs else pd.Series(float("nan"), index=runs.index)
+    # blank where a run did not record it (runs.csv is read with keep_default_na=False)
+    cpu_s = pd.to_numeric(runs["cpu_s"], errors="coerce") if "cpu_s" in runs else pd.Series(float("nan"), runs.index)
     runs = runs.assign(machine=runs["machine"].fillna("") if "machine" in runs else "",
                        clock=cpu_s.notna().map({True: "cpu", False: "wall"}),
                        paid_s=cpu_s.fillna(runs["wall_s"].astype(float)))
@@ -97,9 +98,10 @@ def cost_table(runs: pd.DataFrame, by: tuple[str, ...] = ("algo", "env", "machin
 class StorePrices:
     """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
     method, label, env and preset that this machine made, the median of what they paid per unit
-    (`cost_table`; from their CPU time where any of them recorded it); otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus
-    priced from its own evidence: prices measured on another CPU carry over only roughly (on the AMD
-    EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
+    (`cost_table`; from their CPU time where any of them recorded it); otherwise the measured price
+    in `configs/costs.yaml`. A resumed campaign is thus priced from its own evidence: prices measured
+    on another CPU carry over only roughly (on the AMD EPYC VM TPIL's `paper` runs took 4x the Intel
+    Xeon VM's price)."""
 
     KEY = ("algo", "label", "env", "preset")
 

@@ -40,7 +40,8 @@ def test_cost_table_from_wall_time_per_machine():
          "core_s": 90.0}]
     assert cost_table(runs.drop(columns="machine")).machine.tolist() == ["", ""]
     # a run's CPU time where it recorded one, never pooled with the wall time of runs that did not
-    timed = cost_table(runs.assign(cpu_s=[60.0, None, None, 30.0])).to_dict("records")
+    # (as runs.csv reads with keep_default_na=False: blank where a run did not record it)
+    timed = cost_table(runs.assign(cpu_s=["60", "", "", "30"])).to_dict("records")
     assert [(r["algo"], r["machine"], r["clock"], r["runs"], r["core_s"]) for r in timed] == [
         ("bc", "CPU A", "cpu", 1, 1.5), ("gail", "CPU A", "cpu", 1, 20.0), ("gail", "CPU A", "wall", 1, 50.0),
         ("gail", "CPU B", "wall", 1, 90.0)]
