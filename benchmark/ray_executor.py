@@ -53,7 +53,7 @@ class RayExecutor:
             else:
                 # Ray starts its workers at nice 15; beside other work (a second sweep, the tests) a
                 # run then gets a sliver of a core (an import of torch took 94 s instead of 5), so
-                # its wall_s, and the prices made from it, would not be the local backend's.
+                # its wall_s would not mean what a local run's does.
                 os.environ.setdefault("RAY_worker_niceness", "0")
                 ray.init(num_cpus=self.workers, include_dashboard=False, log_to_driver=False,
                          logging_level=logging.WARNING)

@@ -105,8 +105,8 @@ def test_ray_finishes_a_sweep_begun_locally_identically_and_records_a_dead_worke
     assert_same_runs(out, local_store)
     assert_recorded_failed(out, "WorkerCrashedError")
     assert len(list(attempts.iterdir())) == 2  # tried, retried once (MAX_RETRIES), given up
-    # the runs had the priority the local backend's would have (Ray's default, nice 15, made this
-    # test take 8 minutes beside the rest of the suite instead of 1)
+    # the runs had the priority the local backend's would have (with Ray's default, nice 15, this
+    # test took 500 s beside two other runs instead of 45 s)
     assert {p.read_text() for p in niceness.iterdir()} == {str(os.nice(0))}
     # the CLI resumes it: only the failed run is left
     assert main(["run", *GRID, "--backend", "ray", "--out", str(out), "--dry-run"]) == 0
