@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 
 from datasets.demos import Episode
 
@@ -64,5 +65,14 @@ def episodes(env, act: Act, reset_seeds: Iterable[int | None]) -> Iterator[Episo
 
 
 def random_actions(env) -> Act:
-    """Uniform random actions from the env's own action space (seed it with `env.action_space.seed`)."""
-    return lambda obs: env.action_space.sample()
+    """Uniform random actions from the env's own action space (seed it with `env.action_space.seed`).
+
+    For a bounded float Box (every task here) this is `Box.sample`'s own draw, `uniform(low, high)`
+    on the space's generator, without its per-call interval masks: the same actions from the same
+    seed (tests/test_datasets.py), 2.5x faster; `Box.sample` was a fifth of the 21 s a 50k-step
+    random anchor took on the EPYC VM."""
+    space = env.action_space
+    if isinstance(space, Box) and space.dtype.kind == "f" and space.is_bounded("both"):
+        low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+        return lambda obs: space.np_random.uniform(low, high).astype(space.dtype)
+    return lambda obs: space.sample()

@@ -12,7 +12,7 @@ import pytest
 from benchmark.cli import main
 from benchmark.store import publish_run
 from datasets.store import load_demonstrations, write_minari
-from tests.conftest import run_bench
+from tests.conftest import bench_in_process
 
 
 def tree(*roots: Path) -> dict[str, str]:
@@ -249,7 +249,7 @@ def test_user_datasets_run_and_match_the_shipped_data(tiny_root, use_root, tmp_p
     for name, extra in (("shipped", []), ("npz", ["--dataset", str(npz)]), ("minari", ["--dataset", str(minari_copy)]),
                         ("hdf5", ["--dataset", str(next((minari_copy / "data").glob("*.hdf5")))])):
         out = tmp_path / name
-        run_bench(*RUN, "--out", str(out), *extra, data_root=tiny_root, check=True)
+        bench_in_process(*RUN, "--out", str(out), *extra, data_root=tiny_root, check=True)
         config = json.loads(next((out / "runs").glob("*/config.json")).read_text())["spec"]
         returns[name] = json.loads(next((out / "runs").glob("*/result.json")).read_text())["return_mean"]
         if extra:
@@ -257,7 +257,7 @@ def test_user_datasets_run_and_match_the_shipped_data(tiny_root, use_root, tmp_p
     assert len(set(returns.values())) == 1, returns  # same data, same result, whatever the format
     # already-noisy data: no operator, scored against the dataset's own expert return
     out = tmp_path / "recorded"
-    run_bench(*RUN[:6], "recorded", "--seeds", "1", "--preset", "smoke", "--workers", "1", "--out", str(out),
+    bench_in_process(*RUN[:6], "recorded", "--seeds", "1", "--preset", "smoke", "--workers", "1", "--out", str(out),
               "--dataset", str(npz), data_root=tiny_root, check=True)
     result = json.loads(next((out / "runs").glob("*/result.json")).read_text())
     demo_mean = float(np.mean([ep.true_return for ep in load_demonstrations(str(npz)).episodes]))

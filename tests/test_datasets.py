@@ -13,7 +13,7 @@ from datasets.errors import UserError
 from datasets.noise import draw_noise
 from datasets.store import DEMO_EPISODES, load_demonstrations, write_minari
 from datasets.tasks import get_task
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 
 def test_expert_is_stored_without_pickle_and_reproduces_its_evaluation(tiny_root, use_root):
@@ -52,10 +52,10 @@ def test_checksum_mismatch_is_refused(tiny_root, use_root, tmp_path):
     data.write_bytes(bytes(raw))
     with pytest.raises(UserError, match="fails its checksum"):
         load_demonstrations(str(copy))
-    proc = run_bench("data", "--env", "hopper", "--source", str(copy), data_root=tiny_root)
+    proc = bench_in_process("data", "--env", "hopper", "--source", str(copy), data_root=tiny_root)
     assert_user_error(proc, "fails its checksum")
     data.write_bytes(bytes(raw[: len(raw) // 3]))  # truncated
-    assert_user_error(run_bench("data", "--env", "hopper", "--source", str(copy), data_root=tiny_root),
+    assert_user_error(bench_in_process("data", "--env", "hopper", "--source", str(copy), data_root=tiny_root),
                       "checksum")
 
 
@@ -76,8 +76,8 @@ def test_npz_round_trip_and_truncation(tiny_root, use_root, tmp_path):
 
 def test_noisy_exports_line_up_row_for_row(tiny_root, tmp_path):
     clean, noisy = tmp_path / "clean.npz", tmp_path / "shuffle.npz"
-    run_bench("data", "--env", "hopper", "--format", "npz", "--out", str(clean), data_root=tiny_root, check=True)
-    proc = run_bench("data", "--env", "hopper", "--noise", "shuffle", "--seed", "4", "--format", "npz",
+    bench_in_process("data", "--env", "hopper", "--format", "npz", "--out", str(clean), data_root=tiny_root, check=True)
+    proc = bench_in_process("data", "--env", "hopper", "--noise", "shuffle", "--seed", "4", "--format", "npz",
                      "--out", str(noisy), data_root=tiny_root, check=True)
     assert proc.stdout.strip() == str(noisy)
     c, n = np.load(clean), np.load(noisy)
@@ -91,11 +91,11 @@ def test_noisy_exports_line_up_row_for_row(tiny_root, tmp_path):
 
 
 def test_noisy_minari_dataset_is_built_once(tiny_root):
-    first = run_bench("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
+    first = bench_in_process("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
                       data_root=tiny_root, check=True).stdout.strip()
     folder = __import__("pathlib").Path(first)
     stamp = (folder / "provenance.json").stat().st_mtime_ns
-    again = run_bench("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
+    again = bench_in_process("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
                       data_root=tiny_root, check=True).stdout.strip()
     assert again == first and (folder / "provenance.json").stat().st_mtime_ns == stamp
     demos = load_demonstrations(first)
@@ -126,16 +126,16 @@ def test_source_can_be_a_users_minari_id(tiny_root, use_root, tmp_path):
     (["--env", "hopper", "--format", "parquet"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_exit_2(tiny_root, args, fragment):
-    assert_user_error(run_bench("data", *args, data_root=tiny_root), fragment)
+    assert_user_error(bench_in_process("data", *args, data_root=tiny_root), fragment)
 
 
 def test_existing_output_is_not_overwritten(tiny_root, tmp_path):
     out = tmp_path / "keep.npz"
     out.write_bytes(b"precious")
-    assert_user_error(run_bench("data", "--env", "hopper", "--format", "npz", "--out", str(out),
+    assert_user_error(bench_in_process("data", "--env", "hopper", "--format", "npz", "--out", str(out),
                                 data_root=tiny_root), "already exists")
     assert out.read_bytes() == b"precious"
-    assert_user_error(run_bench("data", "--env", "hopper", "--noise", "bogus", "--format", "npz",
+    assert_user_error(bench_in_process("data", "--env", "hopper", "--noise", "bogus", "--format", "npz",
                                 "--out", str(out), "--force", data_root=tiny_root), "unknown noise")
     assert out.read_bytes() == b"precious"
 
@@ -144,12 +144,29 @@ def test_expert_refuses_to_replace_without_force(tiny_root):
     stamp = (tiny_root / "experts/hopper/policy.pt").stat().st_mtime_ns
     assert_user_error(run_bench("expert", "--env", "hopper", "--steps", "64", data_root=tiny_root),
                       "already exists")
-    assert_user_error(run_bench("expert", "--env", "ant", data_root=tiny_root), "unknown env")
+    assert_user_error(bench_in_process("expert", "--env", "ant", data_root=tiny_root), "unknown env")
     assert (tiny_root / "experts/hopper/policy.pt").stat().st_mtime_ns == stamp
 
 
+@pytest.mark.parametrize("env", ["hopper", "swimmer"])
+def test_random_actions_are_the_action_spaces_own_samples(env):
+    """The fast path of `rollout.random_actions` draws what `Box.sample` draws, seed for seed, so
+    random anchors and every run built on them are unchanged by it."""
+    from datasets.rollout import random_actions
+
+    spaces = [get_task(env).make_env().action_space for _ in range(2)]
+    for space in spaces:
+        space.seed(3)
+    act = random_actions(type("Env", (), {"action_space": spaces[0]})())
+    for _ in range(500):
+        fast, reference = act(None), spaces[1].sample()
+        assert fast.dtype == reference.dtype and fast.tobytes() == reference.tobytes()
+    spaces[0].seed(4), spaces[1].seed(4)  # reseeding the space reseeds the fast path too
+    assert act(None).tobytes() == spaces[1].sample().tobytes()
+
+
 def test_bench_list_names_everything():
-    out = run_bench("list", check=True).stdout
+    out = bench_in_process("list", check=True).stdout
     for name in ("hopper", "swimmer", "walker2d", "halfcheetah", "Hopper-v5", "shuffle",
                  "doubly-stochastic", "normal", "gaussian", "combined", "time-varying", "nonlinear",
                  "dropout", "bc", "smoke", "quick", "paper", "table1"):

@@ -11,7 +11,7 @@ from benchmark.overrides import check_overrides, parse_overrides
 from benchmark.spec import make_spec
 from datasets.errors import UserError
 from datasets.tasks import get_task
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process
 
 
 def test_deep_merge_keeps_sibling_keys():
@@ -97,9 +97,9 @@ def test_set_and_label_on_the_command_line(tiny_root, use_root, tmp_path):
                            "gail on hopper with --set ppo.n_envs=0: gail.yaml: ppo: n_envs is 0; "
                            "expected an integer >= 1"),
                           (["--label", "a b"], "--label 'a b'")]:
-        assert_user_error(run_bench(*args, *bad, data_root=tiny_root), fragment)
+        assert_user_error(bench_in_process(*args, *bad, data_root=tiny_root), fragment)
     assert not out.exists()  # refused before anything was created
-    run_bench(*args, "--set", "ppo.n_epochs=5", "--label", "short", data_root=tiny_root, check=True)
+    bench_in_process(*args, "--set", "ppo.n_epochs=5", "--label", "short", data_root=tiny_root, check=True)
     runs = pd.read_csv(out / "runs.csv", keep_default_na=False)
     assert list(runs.label) == ["short"] and runs.status.item() == "ok"
     config = json.loads((out / "runs" / runs.run_id.item() / "config.json").read_text())["spec"]

@@ -3,7 +3,7 @@ import json
 
 import numpy as np
 
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 
 def test_perf_json_contract(tiny_root):
@@ -19,7 +19,7 @@ def test_perf_json_contract(tiny_root):
 
 def test_perf_bad_input(tiny_root):
     assert_user_error(run_bench("perf", "--algo", "bc", data_root=tiny_root), "offline")
-    assert_user_error(run_bench("perf", "--algo", "gail", "--env", "ant", data_root=tiny_root), "unknown env")
+    assert_user_error(bench_in_process("perf", "--algo", "gail", "--env", "ant", data_root=tiny_root), "unknown env")
 
 
 def test_whole_run_times_complete_runs_beside_the_previous_setting(tiny_root):
@@ -42,7 +42,7 @@ def test_whole_run_times_complete_runs_beside_the_previous_setting(tiny_root):
 
 
 def test_baseline_needs_whole_run(tiny_root):
-    assert_user_error(run_bench("perf", "--algo", "gail", "--baseline", data_root=tiny_root), "--whole-run")
+    assert_user_error(bench_in_process("perf", "--algo", "gail", "--baseline", data_root=tiny_root), "--whole-run")
 
 
 def test_whole_run_times_the_settings_set_on_the_command_line(monkeypatch):
@@ -67,11 +67,11 @@ def test_whole_run_times_the_settings_set_on_the_command_line(monkeypatch):
 
 
 def test_perf_set_bad_input(tiny_root):
-    assert_user_error(run_bench("perf", "--algo", "dida", "--set", "lambda0=1", data_root=tiny_root),
+    assert_user_error(bench_in_process("perf", "--algo", "dida", "--set", "lambda0=1", data_root=tiny_root),
                       "--set needs --whole-run")
-    assert_user_error(run_bench("perf", "--algo", "dida", "--whole-run", "--save-costs", "--set", "lambda0=1",
+    assert_user_error(bench_in_process("perf", "--algo", "dida", "--whole-run", "--save-costs", "--set", "lambda0=1",
                                 data_root=tiny_root), "--save-costs records the default settings' costs")
-    assert_user_error(run_bench("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1", data_root=tiny_root),
+    assert_user_error(bench_in_process("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1", data_root=tiny_root),
                       "--set lambda0: no such setting of gail")
 
 

@@ -15,7 +15,7 @@ from algorithms.core.loop import make_ppo, make_vec_env
 from algorithms.mlp import mlp
 from algorithms.policy_io import PolicySnapshot, from_mlp, from_ppo, from_sac
 from datasets.tasks import get_task
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 
 def _states(n: int = 64) -> np.ndarray:
@@ -79,25 +79,25 @@ def test_a_policy_file_that_is_not_weights_is_refused_without_unpickling(tmp_pat
 @pytest.mark.parametrize("algo", ["ppo", "bc"])
 def test_bench_eval_reproduces_the_final_result(tiny_root, tmp_path, algo):
     out = tmp_path / "store"
-    run_bench("run", "--algo", algo, "--env", "hopper", "--noise", "shuffle", "--seeds", "1", "--preset", "smoke",
+    bench_in_process("run", "--algo", algo, "--env", "hopper", "--noise", "shuffle", "--seeds", "1", "--preset", "smoke",
               "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     run_dir = next((out / "runs").iterdir())
     final = json.loads((run_dir / "result.json").read_text())["return_mean"]
-    proc = run_bench("eval", str(run_dir), data_root=tiny_root, check=True)
+    proc = bench_in_process("eval", str(run_dir), data_root=tiny_root, check=True)
     assert f"return {final:.2f}" in proc.stdout and "(reproduced)" in proc.stdout, proc.stdout
     assert (run_dir / "policy.pt").stat().st_size < 200_000  # small enough to commit
 
 
 def test_bench_eval_video_and_bad_input(tiny_root, tmp_path):
     out = tmp_path / "store"
-    run_bench("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
+    bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
               "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     run_dir = next((out / "runs").iterdir())
     assert_user_error(run_bench("eval", str(tmp_path)), "is not a run folder")
-    assert_user_error(run_bench("eval", str(run_dir), "--episodes", "0"), "--episodes must be a positive number")
-    assert_user_error(run_bench("eval", str(run_dir), "--video", str(tmp_path / "v.mp4")), "write a .gif")
+    assert_user_error(bench_in_process("eval", str(run_dir), "--episodes", "0"), "--episodes must be a positive number")
+    assert_user_error(bench_in_process("eval", str(run_dir), "--video", str(tmp_path / "v.mp4")), "write a .gif")
     (run_dir / "policy.json").unlink()
-    assert_user_error(run_bench("eval", str(run_dir)), "has no saved policy")
+    assert_user_error(bench_in_process("eval", str(run_dir)), "has no saved policy")
 
 
 def test_a_video_is_rendered_offscreen(tiny_root, tmp_path, use_root):
@@ -106,7 +106,7 @@ def test_a_video_is_rendered_offscreen(tiny_root, tmp_path, use_root):
     from benchmark.playback import write_video
     use_root(tiny_root)
     out = tmp_path / "store"
-    run_bench("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
+    bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
               "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     try:
         gif = write_video(next((out / "runs").iterdir()), tmp_path / "v.gif", max_steps=10, size=64)

@@ -1,29 +1,28 @@
 """`bench relabel` and stale runs: a variant whose settings became the defaults joins them under
 the defaults' run id; a run whose command now runs other settings is named as stale."""
 import json
-import shutil
 
 import pandas as pd
 
 from benchmark.spec import make_spec, remade_run_id, run_id_of
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 BC = ["run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke", "--workers", "1"]
 
 
 def test_a_variant_at_the_defaults_settings_is_relabelled_and_a_sweep_then_skips_it(tmp_path):
     store = tmp_path / "store"
-    run_bench(*BC, "--set", "weight_decay=0.0", "--label", "same", "--out", str(store), check=True)  # the default's value
-    run_bench(*BC, "--set", "weight_decay=0.001", "--label", "decay", "--out", str(store), check=True)
+    bench_in_process(*BC, "--set", "weight_decay=0.0", "--label", "same", "--out", str(store), check=True)  # the default's value
+    bench_in_process(*BC, "--set", "weight_decay=0.001", "--label", "decay", "--out", str(store), check=True)
     labelled = pd.read_csv(store / "runs.csv", dtype=str, keep_default_na=False).set_index("label").run_id
     default_id = make_spec("bc", "hopper", "none", 0, "smoke").run_id
     assert default_id not in set(labelled)
 
-    dry = run_bench("relabel", "--in", str(store), "--label", "same", "--dry-run", check=True)
+    dry = bench_in_process("relabel", "--in", str(store), "--label", "same", "--dry-run", check=True)
     assert dry.stdout.strip() == f"{store / 'runs' / labelled['same']} -> {store / 'runs' / default_id}"
     assert (store / "runs" / labelled["same"]).is_dir()  # a dry run moves nothing
 
-    proc = run_bench("relabel", "--in", str(store), "--label", "same", check=True)
+    proc = bench_in_process("relabel", "--in", str(store), "--label", "same", check=True)
     assert proc.stdout.split() == [str(store / "runs" / default_id)]
     assert not (store / "runs" / labelled["same"]).exists()  # renamed, not copied
     runs = pd.read_csv(store / "runs.csv", dtype=str, keep_default_na=False).set_index("run_id")
@@ -36,10 +35,10 @@ def test_a_variant_at_the_defaults_settings_is_relabelled_and_a_sweep_then_skips
     assert remade_run_id(config["spec"]) == default_id
     assert json.loads((store / "runs" / default_id / "result.json").read_text())["run_id"] == default_id
 
-    again = run_bench(*BC, "--out", str(store), check=True)  # the defaults' sweep finds its run done
+    again = bench_in_process(*BC, "--out", str(store), check=True)  # the defaults' sweep finds its run done
     assert "1 already finished (skipped), 0 to run" in again.stderr + again.stdout
 
-    kept = run_bench("relabel", "--in", str(store), "--label", "decay", check=True)
+    kept = bench_in_process("relabel", "--in", str(store), "--label", "decay", check=True)
     assert kept.stdout == "" and "differs from today's defaults in config.weight_decay" in kept.stderr
     assert (store / "runs" / labelled["decay"]).is_dir()
 
@@ -47,8 +46,8 @@ def test_a_variant_at_the_defaults_settings_is_relabelled_and_a_sweep_then_skips
 def test_relabel_bad_input(tmp_path):
     assert_user_error(run_bench("relabel", "--in", str(tmp_path), "--label", "x"), "not a results folder")
     store = tmp_path / "store"
-    run_bench(*BC, "--set", "weight_decay=0.001", "--label", "decay", "--out", str(store), check=True)
-    assert_user_error(run_bench("relabel", "--in", str(store), "--label", "typo"),
+    bench_in_process(*BC, "--set", "weight_decay=0.001", "--label", "decay", "--out", str(store), check=True)
+    assert_user_error(bench_in_process("relabel", "--in", str(store), "--label", "typo"),
                       "no finished runs labelled 'typo'", "labels there: decay")
 
 
@@ -79,18 +78,18 @@ def test_gwil_keeps_the_constant_rate_on_hopper_with_the_config_it_had():
 
 def test_a_run_made_before_a_default_changed_is_named_stale(tmp_path):
     store = tmp_path / "store"
-    run_bench(*BC, "--out", str(store), check=True)
+    bench_in_process(*BC, "--out", str(store), check=True)
     run_id = pd.read_csv(store / "runs.csv", dtype=str).run_id.item()
     path = store / "runs" / run_id / "config.json"
     config = json.loads(path.read_text())
     assert remade_run_id(config["spec"]) == run_id
-    proc = run_bench("report", "--in", str(store), "--no-state-tsne", check=True)
+    proc = bench_in_process("report", "--in", str(store), "--no-state-tsne", check=True)
     assert "stale" not in proc.stderr and "stale" not in (store / "report" / "README.md").read_text()
 
     config["spec"]["config"]["weight_decay"] = 0.01  # as if made when the default was 0.01
     path.write_text(json.dumps(config))
     assert remade_run_id(config["spec"]) != run_id_of(config["spec"])
-    proc = run_bench("report", "--in", str(store), "--no-state-tsne", check=True)
+    proc = bench_in_process("report", "--in", str(store), "--no-state-tsne", check=True)
     line = "stale runs: 1 of 1 were made with settings their command no longer runs"
     assert line in proc.stderr and "bc hopper/none (1)" in proc.stderr
     assert line in (store / "report" / "README.md").read_text()

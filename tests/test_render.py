@@ -6,7 +6,7 @@ import pytest
 from benchmark.render import physical_problem, render_noise
 from datasets.prepare import noisy_demonstrations
 from datasets.tasks import get_task
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 
 def test_expert_states_are_configurations_and_broken_ones_are_named():
@@ -37,4 +37,4 @@ def test_render_writes_frames_and_tsne(tmp_path, noise):
 
 def test_render_bad_input():
     assert_user_error(run_bench("render", "--env", "ant", "--noise", "shuffle"), "unknown env 'ant'")
-    assert_user_error(run_bench("render", "--env", "hopper", "--noise", "salt"), "unknown noise 'salt'")
+    assert_user_error(bench_in_process("render", "--env", "hopper", "--noise", "salt"), "unknown noise 'salt'")

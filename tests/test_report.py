@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 
 from benchmark.report.figures import state_tsne
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 FIXTURE = Path(__file__).parent / "fixtures" / "results-mini"
 
@@ -25,7 +25,7 @@ def _digest(folder: Path) -> str:
 def test_report_from_the_fixture(tmp_path):
     before = _digest(FIXTURE)
     out = tmp_path / "report"
-    proc = run_bench("report", "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
+    proc = bench_in_process("report", "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
     printed = {Path(line) for line in proc.stdout.split()}
     for name in ("table1.md", "table1.tex", "table1.csv", "stats.md", "README.md"):
         assert out / name in printed and (out / name).stat().st_size > 0
@@ -53,7 +53,7 @@ def test_report_from_the_fixture(tmp_path):
     stats_md = (out / "stats.md").read_text()
     assert "P(dida > X)" in stats_md and "| gail | 4 |" in stats_md
     again = tmp_path / "again"  # the same store gives the same report, byte for byte (no dates in the PDFs)
-    run_bench("report", "--in", str(FIXTURE), "--out", str(again), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(FIXTURE), "--out", str(again), "--no-state-tsne", check=True)
     assert _digest(again) == _digest(out)
 
 
@@ -92,11 +92,11 @@ def test_partial_and_combined_folders(tmp_path):
     runs = pd.read_csv(partial / "runs.csv")
     runs[~((runs.algo == "gail") & (runs.noise == "shuffle"))].to_csv(partial / "runs.csv", index=False)
     out = tmp_path / "combined"
-    run_bench("report", "--in", str(partial), "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(partial), "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
     table = pd.read_csv(out / "table1.csv")
     assert len(table) == 16 and set(table.seeds) == {2}  # duplicates across folders counted once
     out2 = tmp_path / "partial-only"
-    run_bench("report", "--in", str(partial), "--out", str(out2), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(partial), "--out", str(out2), "--no-state-tsne", check=True)
     md = (out2 / "table1.md").read_text()
     assert "5 of 72 cells" in md and "gail 1 of 12" in md
     assert "| shuffle | " in md and "| — |" in md
@@ -117,7 +117,7 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
     mixed = tmp_path / "mixed"
     shutil.copytree(FIXTURE, mixed)
     changed = _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec["config"]["ppo"].update(n_epochs=5))
-    run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(mixed), "--no-state-tsne", check=True)
     md = (mixed / "report" / "table1.md").read_text()
     assert "| hopper | shuffle | 145.9 ± 11.0 | configs differ ‡ |" in md  # refused, not averaged
     refused = md.split("## Cells refused")[1]
@@ -126,7 +126,7 @@ def test_runs_with_different_settings_are_never_pooled(tmp_path):
     assert not ((table.algo == "gail") & (table.noise == "shuffle")).any()
 
     _edit_spec(mixed, "gail", "shuffle", 1, lambda spec: spec.update(label="short"))
-    run_bench("report", "--in", str(mixed), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(mixed), "--no-state-tsne", check=True)
     table = pd.read_csv(mixed / "report" / "table1.csv").set_index(["noise", "algo"])
     assert table.loc[("shuffle", "gail"), "seeds"] == 1 and table.loc[("shuffle", "gail[short]"), "seeds"] == 1
     assert "Cells refused" not in (mixed / "report" / "table1.md").read_text()
@@ -147,7 +147,7 @@ def test_the_report_names_the_machines_that_made_its_runs(tmp_path):
         made_on.add(config.pop("machine"))
         path.write_text(json.dumps(config if cpu is None else {**config, "machine": cpu}))  # None: from before
     (fixture_machine,) = made_on  # the fixture was made on one machine
-    run_bench("report", "--in", str(store), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(store), "--no-state-tsne", check=True)
     readme = (store / "report" / "README.md").read_text()
     assert f"Runs made on: {fixture_machine} (29); CPU A (1); CPU B (1); " \
            "not recorded (made before config.json named the machine) (1). " \
@@ -159,7 +159,7 @@ def test_missing_data_is_skipped_with_a_note(tmp_path):
     shutil.copytree(FIXTURE, only_bc)
     runs = pd.read_csv(only_bc / "runs.csv")
     runs[runs.algo == "bc"].to_csv(only_bc / "runs.csv", index=False)
-    proc = run_bench("report", "--in", str(only_bc), "--no-state-tsne", check=True)
+    proc = bench_in_process("report", "--in", str(only_bc), "--no-state-tsne", check=True)
     assert "skipped p_acc curve" in proc.stderr and "skipped ablation bars" in proc.stderr
     assert not (only_bc / "report" / "figures" / "p_acc.png").exists()
 
@@ -209,7 +209,7 @@ def test_an_unreadable_embedding_snapshot_is_left_out_with_a_note(tmp_path):
 
 def test_report_bad_input(tmp_path):
     assert_user_error(run_bench("report", "--in", str(tmp_path / "nope")), "not a results folder")
-    assert_user_error(run_bench("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")
+    assert_user_error(bench_in_process("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")
 
 
 def test_state_tsne_figures(tmp_path):

@@ -19,7 +19,7 @@ from benchmark.store import RUNS_CSV_COLUMNS
 from benchmark.sweep import run_sweep
 from datasets.errors import UserError
 from datasets.tasks import get_task
-from tests.conftest import assert_user_error, run_bench
+from tests.conftest import assert_user_error, bench_in_process, run_bench
 
 SMOKE = ["--preset", "smoke", "--workers", "1"]
 
@@ -177,7 +177,7 @@ def test_failed_and_nan_runs_are_recorded_and_the_sweep_goes_on(tiny_root, use_r
 ])
 def test_bad_input_exits_2_and_creates_nothing(tiny_root, tmp_path, args, fragment):
     out = tmp_path / "never"
-    assert_user_error(run_bench("run", *args, "--out", str(out), data_root=tiny_root), fragment)
+    assert_user_error(bench_in_process("run", *args, "--out", str(out), data_root=tiny_root), fragment)
     assert not out.exists()
 
 
@@ -239,7 +239,7 @@ def test_a_broken_suite_file_is_one_line_naming_it(tmp_path, monkeypatch, text, 
 
 def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_path):
     out = tmp_path / "store"
-    proc = run_bench("run", "--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
+    proc = bench_in_process("run", "--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
                      "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
     lines = proc.stdout.strip().splitlines()
     last = lines[-1]
@@ -268,7 +268,7 @@ def test_dry_run_prices_a_resumed_store_from_its_own_runs_here(tiny_root, tmp_pa
     (folder / "result.json").write_text(json.dumps({"algo": "bc", "env": "hopper", "preset": "quick", "label": "",
                                                     "status": "ok", "budget_unit": "updates", "budget": 20_000,
                                                     "env_steps": 0, "wall_s": 60.0}))
-    proc = run_bench("run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1",
+    proc = bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1",
                      "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
     lines = proc.stdout.strip().splitlines()
     assert [line.split("  ")[-1] for line in lines[:2]] == ["~1 core-min (from 1 here)"] * 2
@@ -280,8 +280,8 @@ def test_dry_run_prices_a_resumed_store_from_its_own_runs_here(tiny_root, tmp_pa
 def test_seeds_overrides_a_suites_seed_count(tmp_path):
     """`--suite gail-gaussian-scale` has 3 seeds x 3 sigmas; `--seeds 1` keeps the grid, one seed."""
     base = ["run", "--suite", "gail-gaussian-scale", "--preset", "smoke", "--out", str(tmp_path / "s"), "--dry-run"]
-    assert "9 runs, 0 already finished, 9 would start" in run_bench(*base, check=True).stdout
-    assert "3 runs, 0 already finished, 3 would start" in run_bench(*base, "--seeds", "1", check=True).stdout
+    assert "9 runs, 0 already finished, 9 would start" in bench_in_process(*base, check=True).stdout
+    assert "3 runs, 0 already finished, 3 would start" in bench_in_process(*base, "--seeds", "1", check=True).stdout
 
 
 def test_the_cli_imports_pot_and_scikit_learn_only_when_it_needs_them():

@@ -4,20 +4,22 @@ reads the demonstrations), and every ablation variant on one cell (the variants 
 method's code and differ in settings only; the full cross would triple CI time for no extra code
 covered).
 
-SAIL's cells run with a tenth of its fixed start-up (`SAIL_SMOKE_START`: the VAE fit, the
-inverse-model pretraining and the warm start), through `--set` as a user would: every code path
-runs, and its start-up was 41% of the sweep's time at the shipped counts, which a 2,048-step
-budget does nothing to shrink."""
+Every run takes `SMOKE_SETTINGS` (tests/conftest.py) through `--set`, as a user would: each
+setting applies to the methods that have it, every code path runs, and the repeated steps are cut
+(1 PPO epoch instead of 10, 2 instead of 32 and 20 domain-adversarial steps per round, a tenth of
+SAIL's fixed start-up): at the defaults the sweep was a third of the default test run's CPU time,
+and a 2,048-step budget does nothing to shrink per-round work."""
 import json
 
 import pandas as pd
 import pytest
 
 from algorithms import ALGORITHMS, METHODS
+from benchmark.overrides import has_setting
 from datasets.noise import PAPER_NOISES
 from datasets.paths import data_root
 from datasets.tasks import get_task
-from tests.conftest import SAIL_SMOKE_START, run_bench
+from tests.conftest import SAIL_SMOKE_START, SMOKE_SETTINGS, bench_in_process, run_bench
 
 
 def test_shipped_experts_meet_the_paper():
@@ -35,12 +37,10 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     sanity = [a for a, alg in ALGORITHMS.items() if alg.kind == "sanity"]
     variants = [a for a, alg in ALGORITHMS.items() if alg.kind == "variant"]
     assert "sail" in methods and sanity == ["ppo"]
-    sail_start = [arg for key, value in SAIL_SMOKE_START.items() for arg in ("--set", f"{key}={value}")]
-    calls = [([m for m in methods if m != "sail"], "hopper,swimmer", "all", []),
-             (["sail"], "hopper,swimmer", "all", sail_start),
-             (sanity, "hopper,swimmer", "none", []),
-             (variants, "hopper", "shuffle", [])]
-    for algos, envs, noises, settings in calls:
+    calls = [(methods, "hopper,swimmer", "all"), (sanity, "hopper,swimmer", "none"), (variants, "hopper", "shuffle")]
+    for algos, envs, noises in calls:
+        settings = [arg for key, value in SMOKE_SETTINGS.items() for arg in ("--set", f"{key}={value}")
+                    if any(has_setting(ALGORITHMS[a].config("hopper"), key) for a in algos)]  # else: refused
         proc = run_bench("run", "--algo", ",".join(algos), "--env", envs, "--noise", noises, *settings,
                          "--seeds", "1", "--preset", "smoke", "--workers", "2", "--out", str(out),
                          timeout=1800)  # a hang guard: the whole sweep takes 3-6 minutes on 2 idle cores
@@ -51,9 +51,15 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     expected |= {(a, "hopper", "shuffle") for a in variants}
     assert set(zip(runs.algo, runs.env, runs.noise)) == expected and len(runs) == len(expected)
     assert set(runs.status) == {"ok"} and runs.run_id.is_unique
-    for run_id in runs[runs.algo == "sail"].run_id:  # the start-up really was the smaller one
-        config = json.loads((out / "runs" / run_id / "config.json").read_text())
-        assert {k: config["spec"]["config"][k] for k in SAIL_SMOKE_START} == SAIL_SMOKE_START
+    taken: dict[str, set] = {}  # per method, the smoke settings its runs took: those it has, and only those
+    for run_id, algo in zip(runs.run_id, runs.algo):
+        spec = json.loads((out / "runs" / run_id / "config.json").read_text())["spec"]
+        assert all(SMOKE_SETTINGS[key] == value for key, value in spec["overrides"].items())
+        taken.setdefault(algo, set()).add(frozenset(spec["overrides"]))
+    adversarial = frozenset({"ppo.n_epochs", "policy_updates_per_round", "noise_disc_updates"})
+    assert taken["bc"] == {frozenset()} and taken["gail"] == taken["gwil"] == taken["ppo"] == {frozenset({"ppo.n_epochs"})}
+    assert taken["dida"] == taken["tpil"] == taken["dida-no-das"] == {adversarial}
+    assert taken["sail"] == {frozenset({"ppo.n_epochs", *SAIL_SMOKE_START})}
     assert runs.return_mean.astype(float).notna().all()
     assert runs.normalized_return.astype(float).notna().all()
     # GW sees only distances within each domain, so GWIL cannot tell shuffled data from clean data:
@@ -62,7 +68,7 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
     for env in ("hopper", "swimmer"):
         assert gwil[(env, "shuffle")] == pytest.approx(gwil[(env, "none")], rel=1e-6)
         assert gwil[(env, "normal")] != pytest.approx(gwil[(env, "none")], rel=1e-6)
-    report = run_bench("report", "--in", str(out), "--no-state-tsne", check=True)
+    report = bench_in_process("report", "--in", str(out), "--no-state-tsne", check=True)
     table = (out / "report" / "table1.md").read_text()
     # every method of the paper on its 2 envs x 6 noises: all 72 cells (variants ran one row each)
     assert "Coverage of the paper's Table 1: 72 of 72 cells (dida 12 of 12, gwil 12 of 12" in table

@@ -3,7 +3,7 @@ events under a readable name with SB3's learner scalars and the reward model's d
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from benchmark.progress import Progress, format_duration
-from tests.conftest import run_bench
+from tests.conftest import bench_in_process, run_bench
 
 
 def test_progress_lines_and_their_numbers(capsys, monkeypatch):
@@ -22,7 +22,7 @@ def test_progress_lines_and_their_numbers(capsys, monkeypatch):
 
 def test_a_run_reports_progress_and_writes_readable_tensorboard(tiny_root, tmp_path):
     out = tmp_path / "store"
-    proc = run_bench("run", "--algo", "gail", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--seeds", "1",
+    proc = bench_in_process("run", "--algo", "gail", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--seeds", "1",
                      "--preset", "smoke", "--steps", "6144", "--workers", "1", "--out", str(out),
                      data_root=tiny_root, check=True)
     lines = [l for l in proc.stderr.splitlines() if l.startswith("  gail hopper gaussian:sigma=0.5 seed0: ")]
