@@ -69,8 +69,8 @@ def random_actions(env) -> Act:
 
     For a bounded float Box (every task here) this is `Box.sample`'s own draw, `uniform(low, high)`
     on the space's generator, without its per-call interval masks: the same actions from the same
-    seed (tests/test_datasets.py), 2.5x faster; `Box.sample` was a fifth of the 21 s a 50k-step
-    random anchor took on the EPYC VM."""
+    seed (tests/test_datasets.py), 2.7 s for 50k draws against `Box.sample`'s 6.7 s on the EPYC VM
+    (a 50k-step random anchor, TPIL's, takes 21-35 s there)."""
     space = env.action_space
     if isinstance(space, Box) and space.dtype.kind == "f" and space.is_bounded("both"):
         low, high = space.low.astype(np.float64), space.high.astype(np.float64)

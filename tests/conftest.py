@@ -28,7 +28,7 @@ SAIL_SMOKE_START = {"vae_updates": 100, "inverse_pretrain_steps": 500, "inverse_
 # The smoke sweep's settings (tests/test_smoke_sweep.py): every method's code runs as at the defaults,
 # with its repeated steps cut down: 1 PPO epoch over the rollout instead of 10, 2 G_f + D_p and 2 D_n
 # steps per round instead of 32 and 20 (DIDA, TPIL), SAIL's start-up as above. Measured on the EPYC VM
-# (session 33): GAIL's smoke run 6.1 s -> 3.0 s, DIDA's 7-9 s -> 4 s; the sweep's core-seconds about halved.
+# (session 33, one process, Hopper): GAIL's smoke run 5.3 s -> 3.0 s, DIDA's 7.3-9.3 s -> 3.7-4.2 s.
 SMOKE_SETTINGS = {"ppo.n_epochs": 1, "policy_updates_per_round": 2, "noise_disc_updates": 2, **SAIL_SMOKE_START}
 
 

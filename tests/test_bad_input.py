@@ -25,17 +25,13 @@ def tree(*roots: Path) -> dict[str, str]:
 
 
 @pytest.fixture
-def bench(tiny_root, use_root, capsys):
+def bench(tiny_root, use_root):
     """Run `bench ARGS` in this process against the tiny data root: (exit code, stderr lines)."""
     use_root(tiny_root)
 
     def call(*args: str) -> tuple[int, list[str]]:
-        capsys.readouterr()
-        try:
-            code = main([str(a) for a in args])
-        except SystemExit as e:  # argparse's own errors
-            code = e.code
-        return code, capsys.readouterr().err.strip().splitlines()
+        proc = bench_in_process(*args)
+        return proc.returncode, proc.stderr.strip().splitlines()
     return call
 
 

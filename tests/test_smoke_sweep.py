@@ -7,8 +7,8 @@ covered).
 Every run takes `SMOKE_SETTINGS` (tests/conftest.py) through `--set`, as a user would: each
 setting applies to the methods that have it, every code path runs, and the repeated steps are cut
 (1 PPO epoch instead of 10, 2 instead of 32 and 20 domain-adversarial steps per round, a tenth of
-SAIL's fixed start-up): at the defaults the sweep was a third of the default test run's CPU time,
-and a 2,048-step budget does nothing to shrink per-round work."""
+SAIL's fixed start-up): at the defaults this was the longest test (686 s of a 1,682 s default run
+on the EPYC VM, session 33; 461 s after), and a 2,048-step budget does nothing to shrink per-round work."""
 import json
 
 import pandas as pd
