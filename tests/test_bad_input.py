@@ -254,7 +254,7 @@ def test_user_datasets_run_and_match_the_shipped_data(tiny_root, use_root, tmp_p
     # already-noisy data: no operator, scored against the dataset's own expert return
     out = tmp_path / "recorded"
     bench_in_process(*RUN[:6], "recorded", "--seeds", "1", "--preset", "smoke", "--workers", "1", "--out", str(out),
-              "--dataset", str(npz), data_root=tiny_root, check=True)
+                     "--dataset", str(npz), data_root=tiny_root, check=True)
     result = json.loads(next((out / "runs").glob("*/result.json")).read_text())
     demo_mean = float(np.mean([ep.true_return for ep in load_demonstrations(str(npz)).episodes]))
     assert result["expert_reference"] == "dataset" and result["expert_reference_return"] == pytest.approx(demo_mean)

@@ -78,7 +78,7 @@ def test_noisy_exports_line_up_row_for_row(tiny_root, tmp_path):
     clean, noisy = tmp_path / "clean.npz", tmp_path / "shuffle.npz"
     bench_in_process("data", "--env", "hopper", "--format", "npz", "--out", str(clean), data_root=tiny_root, check=True)
     proc = bench_in_process("data", "--env", "hopper", "--noise", "shuffle", "--seed", "4", "--format", "npz",
-                     "--out", str(noisy), data_root=tiny_root, check=True)
+                            "--out", str(noisy), data_root=tiny_root, check=True)
     assert proc.stdout.strip() == str(noisy)
     c, n = np.load(clean), np.load(noisy)
     assert set(c.files) == {"observations", "actions", "next_observations", "rewards", "terminals",
@@ -92,11 +92,11 @@ def test_noisy_exports_line_up_row_for_row(tiny_root, tmp_path):
 
 def test_noisy_minari_dataset_is_built_once(tiny_root):
     first = bench_in_process("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
-                      data_root=tiny_root, check=True).stdout.strip()
+                             data_root=tiny_root, check=True).stdout.strip()
     folder = __import__("pathlib").Path(first)
     stamp = (folder / "provenance.json").stat().st_mtime_ns
     again = bench_in_process("data", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--episodes", "10",
-                      data_root=tiny_root, check=True).stdout.strip()
+                             data_root=tiny_root, check=True).stdout.strip()
     assert again == first and (folder / "provenance.json").stat().st_mtime_ns == stamp
     demos = load_demonstrations(first)
     assert len(demos.episodes) == 10 and demos.meta["noise"] == "gaussian:sigma=0.5"
@@ -133,10 +133,10 @@ def test_existing_output_is_not_overwritten(tiny_root, tmp_path):
     out = tmp_path / "keep.npz"
     out.write_bytes(b"precious")
     assert_user_error(bench_in_process("data", "--env", "hopper", "--format", "npz", "--out", str(out),
-                                data_root=tiny_root), "already exists")
+                                       data_root=tiny_root), "already exists")
     assert out.read_bytes() == b"precious"
     assert_user_error(bench_in_process("data", "--env", "hopper", "--noise", "bogus", "--format", "npz",
-                                "--out", str(out), "--force", data_root=tiny_root), "unknown noise")
+                                       "--out", str(out), "--force", data_root=tiny_root), "unknown noise")
     assert out.read_bytes() == b"precious"
 
 

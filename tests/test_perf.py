@@ -70,8 +70,9 @@ def test_perf_set_bad_input(tiny_root):
     assert_user_error(bench_in_process("perf", "--algo", "dida", "--set", "lambda0=1", data_root=tiny_root),
                       "--set needs --whole-run")
     assert_user_error(bench_in_process("perf", "--algo", "dida", "--whole-run", "--save-costs", "--set", "lambda0=1",
-                                data_root=tiny_root), "--save-costs records the default settings' costs")
-    assert_user_error(bench_in_process("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1", data_root=tiny_root),
+                                       data_root=tiny_root), "--save-costs records the default settings' costs")
+    assert_user_error(bench_in_process("perf", "--algo", "gail", "--whole-run", "--set", "lambda0=1",
+                                       data_root=tiny_root),
                       "--set lambda0: no such setting of gail")
 
 

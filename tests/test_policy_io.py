@@ -79,8 +79,8 @@ def test_a_policy_file_that_is_not_weights_is_refused_without_unpickling(tmp_pat
 @pytest.mark.parametrize("algo", ["ppo", "bc"])
 def test_bench_eval_reproduces_the_final_result(tiny_root, tmp_path, algo):
     out = tmp_path / "store"
-    bench_in_process("run", "--algo", algo, "--env", "hopper", "--noise", "shuffle", "--seeds", "1", "--preset", "smoke",
-              "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
+    bench_in_process("run", "--algo", algo, "--env", "hopper", "--noise", "shuffle", "--seeds", "1",
+                     "--preset", "smoke", "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     run_dir = next((out / "runs").iterdir())
     final = json.loads((run_dir / "result.json").read_text())["return_mean"]
     proc = bench_in_process("eval", str(run_dir), data_root=tiny_root, check=True)
@@ -91,7 +91,7 @@ def test_bench_eval_reproduces_the_final_result(tiny_root, tmp_path, algo):
 def test_bench_eval_video_and_bad_input(tiny_root, tmp_path):
     out = tmp_path / "store"
     bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
-              "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
+                     "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     run_dir = next((out / "runs").iterdir())
     assert_user_error(run_bench("eval", str(tmp_path)), "is not a run folder")
     assert_user_error(bench_in_process("eval", str(run_dir), "--episodes", "0"), "--episodes must be a positive number")
@@ -107,7 +107,7 @@ def test_a_video_is_rendered_offscreen(tiny_root, tmp_path, use_root):
     use_root(tiny_root)
     out = tmp_path / "store"
     bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1", "--preset", "smoke",
-              "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
+                     "--workers", "1", "--out", str(out), data_root=tiny_root, check=True)
     try:
         gif = write_video(next((out / "runs").iterdir()), tmp_path / "v.gif", max_steps=10, size=64)
     except Exception as e:  # no EGL here: the README names the packages; CI machines must have it

@@ -12,7 +12,8 @@ BC = ["run", "--algo", "bc", "--env", "hopper", "--noise", "none", "--seeds", "1
 
 def test_a_variant_at_the_defaults_settings_is_relabelled_and_a_sweep_then_skips_it(tmp_path):
     store = tmp_path / "store"
-    bench_in_process(*BC, "--set", "weight_decay=0.0", "--label", "same", "--out", str(store), check=True)  # the default's value
+    # the default's value
+    bench_in_process(*BC, "--set", "weight_decay=0.0", "--label", "same", "--out", str(store), check=True)
     bench_in_process(*BC, "--set", "weight_decay=0.001", "--label", "decay", "--out", str(store), check=True)
     labelled = pd.read_csv(store / "runs.csv", dtype=str, keep_default_na=False).set_index("label").run_id
     default_id = make_spec("bc", "hopper", "none", 0, "smoke").run_id

@@ -92,7 +92,8 @@ def test_partial_and_combined_folders(tmp_path):
     runs = pd.read_csv(partial / "runs.csv")
     runs[~((runs.algo == "gail") & (runs.noise == "shuffle"))].to_csv(partial / "runs.csv", index=False)
     out = tmp_path / "combined"
-    bench_in_process("report", "--in", str(partial), "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne", check=True)
+    bench_in_process("report", "--in", str(partial), "--in", str(FIXTURE), "--out", str(out), "--no-state-tsne",
+                     check=True)
     table = pd.read_csv(out / "table1.csv")
     assert len(table) == 16 and set(table.seeds) == {2}  # duplicates across folders counted once
     out2 = tmp_path / "partial-only"

@@ -240,7 +240,7 @@ def test_a_broken_suite_file_is_one_line_naming_it(tmp_path, monkeypatch, text, 
 def test_dry_run_lists_pending_runs_and_cost_and_creates_nothing(tiny_root, tmp_path):
     out = tmp_path / "store"
     proc = bench_in_process("run", "--algo", "bc,gail", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "2",
-                     "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
+                            "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
     lines = proc.stdout.strip().splitlines()
     last = lines[-1]
     assert "8 runs, 0 already finished, 8 would start: 1,200,000 env steps + 80,000 BC updates" in last
@@ -269,7 +269,7 @@ def test_dry_run_prices_a_resumed_store_from_its_own_runs_here(tiny_root, tmp_pa
                                                     "status": "ok", "budget_unit": "updates", "budget": 20_000,
                                                     "env_steps": 0, "wall_s": 60.0}))
     proc = bench_in_process("run", "--algo", "bc", "--env", "hopper", "--noise", "none,shuffle", "--seeds", "1",
-                     "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
+                            "--preset", "quick", "--out", str(out), "--dry-run", data_root=tiny_root, check=True)
     lines = proc.stdout.strip().splitlines()
     assert [line.split("  ")[-1] for line in lines[:2]] == ["~1 core-min (from 1 here)"] * 2
     assert lines[-2] == "  per method: bc 0.0 core-h"

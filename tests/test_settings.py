@@ -122,7 +122,7 @@ def test_a_settings_file_value_outside_its_range_fails_too(config_copy):
 def test_bench_run_refuses_a_value_outside_the_choices_before_running(tmp_path):
     out = tmp_path / "out"
     proc = bench_in_process("run", "--algo", "dida", "--env", "hopper", "--noise", "shuffle", "--preset", "smoke",
-                     "--set", "input_scaling=per_dimension", "--out", str(out))
+                            "--set", "input_scaling=per_dimension", "--out", str(out))
     assert_user_error(proc, "input_scaling is 'per_dimension'; valid: global, per_buffer, fixed")
     assert not out.exists()
 

@@ -57,7 +57,8 @@ def test_smoke_sweep_of_every_algorithm(tmp_path):
         assert all(SMOKE_SETTINGS[key] == value for key, value in spec["overrides"].items())
         taken.setdefault(algo, set()).add(frozenset(spec["overrides"]))
     adversarial = frozenset({"ppo.n_epochs", "policy_updates_per_round", "noise_disc_updates"})
-    assert taken["bc"] == {frozenset()} and taken["gail"] == taken["gwil"] == taken["ppo"] == {frozenset({"ppo.n_epochs"})}
+    assert taken["bc"] == {frozenset()}
+    assert taken["gail"] == taken["gwil"] == taken["ppo"] == {frozenset({"ppo.n_epochs"})}
     assert taken["dida"] == taken["tpil"] == taken["dida-no-das"] == {adversarial}
     assert taken["sail"] == {frozenset({"ppo.n_epochs", *SAIL_SMOKE_START})}
     assert runs.return_mean.astype(float).notna().all()

@@ -23,8 +23,8 @@ def test_progress_lines_and_their_numbers(capsys, monkeypatch):
 def test_a_run_reports_progress_and_writes_readable_tensorboard(tiny_root, tmp_path):
     out = tmp_path / "store"
     proc = bench_in_process("run", "--algo", "gail", "--env", "hopper", "--noise", "gaussian:sigma=0.5", "--seeds", "1",
-                     "--preset", "smoke", "--steps", "6144", "--workers", "1", "--out", str(out),
-                     data_root=tiny_root, check=True)
+                            "--preset", "smoke", "--steps", "6144", "--workers", "1", "--out", str(out),
+                            data_root=tiny_root, check=True)
     lines = [l for l in proc.stderr.splitlines() if l.startswith("  gail hopper gaussian:sigma=0.5 seed0: ")]
     assert len(lines) == 1 and "6,144/6,144 env steps (100%)" in lines[0], proc.stderr  # smoke: 1 evaluation
     run_dir = next((out / "runs").iterdir())
