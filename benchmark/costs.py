@@ -13,6 +13,7 @@ a resumed campaign from what its own store's runs paid on this machine, where it
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import pandas as pd
 import yaml
@@ -95,15 +96,28 @@ def cost_table(runs: pd.DataFrame, by: tuple[str, ...] = ("algo", "env", "machin
             .agg(runs=("rate", "size"), core_s=("rate", "median")).reset_index()[columns])
 
 
+class Price(NamedTuple):
+    """A run's estimated core-seconds, how many of this machine's finished runs it comes from (0:
+    `configs/costs.yaml`), and the envs of those runs where they are not the run's own."""
+
+    core_s: float
+    runs: int = 0
+    other_envs: str = ""
+
+
 class StorePrices:
     """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
     method, label, env and preset that this machine made, the median of what they paid per unit
-    (`cost_table`; from their CPU time where any of them recorded it); otherwise the measured price
-    in `configs/costs.yaml`. A resumed campaign is thus priced from its own evidence: prices measured
-    on another CPU carry over only roughly (on the AMD EPYC VM TPIL's `paper` runs took 4x the Intel
-    Xeon VM's price)."""
+    (`cost_table`; from their CPU time where any of them recorded it); else, where it holds such
+    runs in other envs, their median (a DIDA `paper` run on Swimmer costs about what one on Hopper
+    does: the learner and the reward model cost per env step in both, and `configs/costs.yaml`'s
+    100k-step Hopper price left out `paper`'s longer evaluation: it said 11 core-min where one took
+    ~38 on the AMD EPYC VM); otherwise the measured price in `configs/costs.yaml`. A resumed campaign
+    is thus priced from its own evidence: prices measured on another CPU carry over only roughly (on
+    the AMD EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
 
     KEY = ("algo", "label", "env", "preset")
+    ANY_ENV = ("algo", "label", "preset")
 
     def __init__(self, finished: list[dict]) -> None:
         """`finished`: the store's finished runs, each its result.json with the machine that made it."""
@@ -113,15 +127,28 @@ class StorePrices:
                             columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s",
                                      "cpu_s"])
         here = runs[(runs.status == "ok") & (runs.machine == machine())]
-        per_unit = {unit: size for unit, _, size in UNITS.values()}
-        paid = cost_table(here, by=self.KEY).sort_values("clock", ascending=False)  # "wall" first: "cpu" wins
-        self.rates = {tuple(row[k] for k in self.KEY): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
-                      for _, row in paid.iterrows()}
+        self.rates = self._rates(here, self.KEY)
+        self.other_env_rates = self._rates(here, self.ANY_ENV)
+        per_env = cost_table(here, by=self.KEY)
+        timed = per_env.groupby(list(self.ANY_ENV)).clock.transform(lambda clock: (clock == "cpu").any())
+        counted = per_env[(per_env.clock == "cpu") == timed]  # the runs the pooled price comes from
+        self.envs = {key: ",".join(sorted(group.env)) for key, group in counted.groupby(list(self.ANY_ENV))}
 
-    def price(self, spec) -> tuple[float, int]:
-        """(core-seconds for `spec`'s whole budget, how many of this machine's finished runs the price
-        comes from: 0 where it comes from `configs/costs.yaml`)."""
+    @staticmethod
+    def _rates(runs: pd.DataFrame, by: tuple[str, ...]) -> dict[tuple, tuple[float, int]]:
+        """Core-seconds per budget unit and the number of runs behind it, per `by` group."""
+        per_unit = {unit: size for unit, _, size in UNITS.values()}
+        paid = cost_table(runs, by=by).sort_values("clock", ascending=False)  # "wall" first: "cpu" wins
+        return {tuple(row[k] for k in by): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
+                for _, row in paid.iterrows()}
+
+    def price(self, spec) -> Price:
+        """`spec`'s whole budget priced from this machine's runs of its kind, else from `configs/costs.yaml`."""
         local = self.rates.get(tuple(getattr(spec, k) for k in self.KEY))
         if local:
-            return spec.budget * local[0], local[1]
-        return core_seconds(spec.algo, spec.budget, spec.budget_unit), 0
+            return Price(spec.budget * local[0], local[1])
+        any_env = tuple(getattr(spec, k) for k in self.ANY_ENV)
+        elsewhere = self.other_env_rates.get(any_env)
+        if elsewhere:
+            return Price(spec.budget * elsewhere[0], elsewhere[1], self.envs[any_env])
+        return Price(core_seconds(spec.algo, spec.budget, spec.budget_unit))

@@ -86,11 +86,18 @@ def check_datasets(specs: list[RunSpec]) -> None:
         noisy_demonstrations(env, "none", 0, None, dataset)
 
 
+def price_origin(price) -> str:
+    """' (from 3 here)', ' (from 3 hopper here)' (its method's runs in another env) or '' (costs.yaml)."""
+    if not price.runs:
+        return ""
+    return f" (from {price.runs} {price.other_envs} here)" if price.other_envs else f" (from {price.runs} here)"
+
+
 def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, bool]:
     """What a sweep would run and what it would cost, and whether any price came from another
     machine. A run is priced from the store's own finished runs of its kind made on this machine
-    where there are some, else from its method's measured whole-run throughput
-    (`benchmark/costs.py`; `bench perf --whole-run` measures yours)."""
+    where there are some (in its env, else in another), else from its method's measured whole-run
+    throughput (`benchmark/costs.py`; `bench perf --whole-run` measures yours)."""
     from benchmark.costs import StorePrices, measured_on
 
     unique = list({s.run_id: s for s in specs}.values())
@@ -101,26 +108,27 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
     prices = StorePrices([{**result, "machine": run_identity(run_dir(out_dir, run_id))["machine"]}
                           for run_id, result in done.items()])
     priced = {s.run_id: prices.price(s) for s in pending}
-    cost = {run_id: core_s for run_id, (core_s, _) in priced.items()}
+    cost = {run_id: price.core_s for run_id, price in priced.items()}
     lines = [f"  {s.run_id}  {s.title}  {s.budget:,} {s.budget_unit}  ~{cost[s.run_id] / 60:.0f} core-min"
-             + (f" (from {priced[s.run_id][1]} here)" if priced[s.run_id][1] else "")
-             for s in pending]
+             + price_origin(priced[s.run_id]) for s in pending]
     per_algo: dict[str, float] = {}
     for s in pending:
         per_algo[s.algo] = per_algo.get(s.algo, 0.0) + cost[s.run_id]
     if per_algo:
         lines.append("  per method: " + ", ".join(f"{a} {c / 3600:.1f} core-h" for a, c in sorted(per_algo.items())))
-    n_local = sum(1 for _, n_here in priced.values() if n_here)
+    n_local = sum(1 for price in priced.values() if price.runs)
+    n_other_env = sum(1 for price in priced.values() if price.other_envs)
     core_h = sum(cost.values()) / 3600
-    source = f"method from whole runs measured on {measured_on()}"
+    origin = f"method from whole runs measured on {measured_on()}"
     if n_local:
-        source = (f"run from this store's finished runs of its method, label, env and preset made on this machine "
-                  f"({n_local} of {len(pending)}, marked 'from N here')"
-                  + (f", else per {source}" if n_local < len(pending) else ""))
+        origin = (f"run from this store's finished runs of its method, label, env and preset made on this machine "
+                  f"({n_local} of {len(pending)}, marked 'from N here'"
+                  + (f"; {n_other_env} from its method's runs in another env, 'from N ENV here'" if n_other_env else "")
+                  + ")" + (f", else per {origin}" if n_local < len(pending) else ""))
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
                  f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {workers} workers), priced per "
-                 f"{source}; store {out_dir}")
+                 f"{origin}; store {out_dir}")
     return "\n".join(lines), n_local < len(pending)
 
 

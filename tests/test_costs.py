@@ -59,7 +59,8 @@ def test_estimates_on_another_machine_say_so(monkeypatch):
 
 def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
     """The median of what the store's runs of one kind paid per unit here; runs another machine
-    made, other envs, presets, labels and failed runs do not count; anything else as costs.yaml."""
+    made, other presets, labels and failed runs do not count; a run with none of its env is priced
+    from its method's runs in the others, and anything else as costs.yaml."""
     from benchmark.costs import StorePrices
     from benchmark.machine import machine
 
@@ -79,13 +80,19 @@ def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
         return SimpleNamespace(**{"algo": "tpil", "label": "", "env": "hopper", "preset": "paper",
                                   "budget": 1_000_000, "budget_unit": "env_steps", **kw})
 
-    assert prices.price(spec()) == (pytest.approx(600.0), 3)
-    assert prices.price(spec(budget=300_000)) == (pytest.approx(180.0), 3)
-    assert prices.price(spec(algo="bc", budget=20_000, budget_unit="updates")) == (pytest.approx(60.0), 1)
-    assert prices.price(spec(preset="quick")) == (pytest.approx(1.0), 1)  # each preset its own
-    for other in (spec(env="swimmer"), spec(algo="gail"), spec(label="long")):
-        assert prices.price(other) == (pytest.approx(core_seconds(other.algo, other.budget, "env_steps")), 0)
+    assert prices.price(spec()) == (pytest.approx(600.0), 3, "")
+    assert prices.price(spec(budget=300_000)) == (pytest.approx(180.0), 3, "")
+    assert prices.price(spec(algo="bc", budget=20_000, budget_unit="updates")) == (pytest.approx(60.0), 1, "")
+    assert prices.price(spec(preset="quick")) == (pytest.approx(1.0), 1, "")  # each preset its own
+    assert prices.price(spec(env="swimmer")) == (pytest.approx(600.0), 3, "hopper")
+    for other in (spec(algo="gail"), spec(label="long"), spec(env="swimmer", preset="smoke")):
+        assert prices.price(other) == (pytest.approx(core_seconds(other.algo, other.budget, "env_steps")), 0, "")
     assert StorePrices([]).rates == {}
     # where some of them recorded their CPU time, that is the price (never a median mixing the two)
     timed = StorePrices([*finished, run(wall_s=2000.0, cpu_s=400.0)])
-    assert timed.price(spec()) == (pytest.approx(400.0), 1)
+    assert timed.price(spec()) == (pytest.approx(400.0), 1, "")
+    # in another env too, and its envs are those of the timed runs only
+    timed = StorePrices([*finished, run(env="walker2d", wall_s=2000.0, cpu_s=400.0),
+                         run(env="walker2d", wall_s=2000.0, cpu_s=800.0)])
+    assert timed.price(spec(env="swimmer")) == (pytest.approx(600.0), 2, "walker2d")
+    assert timed.price(spec()) == (pytest.approx(600.0), 3, "")  # its own env's runs first
