@@ -147,8 +147,15 @@ def _version() -> str:
         return "not installed"
 
 
+DESCRIPTION = """Benchmark harness for imitation learning from noisy demonstrations (DIDA, ICML 2024):
+DIDA, TPIL, GAIL, BC, SAIL and GWIL on MuJoCo envs whose expert demonstrations passed through a
+noise s~ = A s + B. Start with `bench list`; `bench run --algo all --env hopper --seeds 1 --preset smoke`
+runs a sweep, `bench report --in DIR` turns its results into tables and figures. `bench COMMAND
+--help` says more; the README has the presets, their cost and the reproduction status."""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="bench", description=__doc__)
+    p = _Parser(prog="bench", description=DESCRIPTION)
     p.add_argument("--version", action="version", version=f"bench (dida-bench) {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
