@@ -6,6 +6,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from algorithms import ALGORITHMS, METHODS
 from benchmark.executors import make_executor
@@ -18,6 +19,9 @@ from datasets.errors import UserError, unknown
 from datasets.noise import PAPER_NOISES, parse_noise, split_noises
 from datasets.settings import with_defaults
 from datasets.tasks import tasks
+
+if TYPE_CHECKING:
+    from benchmark.costs import Price  # pandas: imported by the commands that price runs
 
 
 @dataclass(frozen=True)
@@ -86,7 +90,7 @@ def check_datasets(specs: list[RunSpec]) -> None:
         noisy_demonstrations(env, "none", 0, None, dataset)
 
 
-def price_origin(price) -> str:
+def price_origin(price: Price) -> str:
     """' (from 3 here)', ' (from 3 hopper here)' (its method's runs in another env) or '' (costs.yaml)."""
     if not price.runs:
         return ""
