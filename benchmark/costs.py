@@ -109,12 +109,13 @@ class StorePrices:
     """Prices for a sweep's pending runs. Where the store already holds finished runs of the same
     method, label, env and preset that this machine made, the median of what they paid per unit
     (`cost_table`; from their CPU time where any of them recorded it); else, where it holds such
-    runs in other envs, their median (a DIDA `paper` run on Swimmer costs about what one on Hopper
-    does: the learner and the reward model cost per env step in both, and `configs/costs.yaml`'s
-    100k-step Hopper price left out `paper`'s longer evaluation: it said 11 core-min where one took
-    ~38 on the AMD EPYC VM); otherwise the measured price in `configs/costs.yaml`. A resumed campaign
-    is thus priced from its own evidence: prices measured on another CPU carry over only roughly (on
-    the AMD EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
+    runs in other envs, their median (a DIDA `paper` run costs roughly the same on Swimmer as on
+    Hopper: the learner and the reward model cost per env step in both; `configs/costs.yaml`'s
+    price, measured at 100k steps with `quick`'s evaluation on the Intel Xeon VM, said 11 core-min
+    for DIDA's Swimmer `paper` runs, where two took 45 and 47 on the AMD EPYC VM and its Hopper ones
+    there 35); otherwise the measured price in `configs/costs.yaml`. A resumed campaign is thus
+    priced from its own evidence: prices measured on another CPU carry over only roughly (on the AMD
+    EPYC VM TPIL's `paper` runs took 4x the Intel Xeon VM's price)."""
 
     KEY = ("algo", "label", "env", "preset")
     ANY_ENV = ("algo", "label", "preset")
