@@ -128,18 +128,20 @@ class StorePrices:
                             columns=[*self.KEY, "status", "machine", "budget_unit", "budget", "env_steps", "wall_s",
                                      "cpu_s"])
         here = runs[(runs.status == "ok") & (runs.machine == machine())]
-        self.rates = self._rates(here, self.KEY)
-        self.other_env_rates = self._rates(here, self.ANY_ENV)
         per_env = cost_table(here, by=self.KEY)
+        self.rates = self._rates(per_env, self.KEY)
+        self.other_env_rates = self._rates(cost_table(here, by=self.ANY_ENV), self.ANY_ENV)
+        # the envs a pooled price comes from: those with CPU-timed runs where the group has any
         timed = per_env.groupby(list(self.ANY_ENV)).clock.transform(lambda clock: (clock == "cpu").any())
-        counted = per_env[(per_env.clock == "cpu") == timed]  # the runs the pooled price comes from
+        counted = per_env[(per_env.clock == "cpu") == timed]
         self.envs = {key: ",".join(sorted(group.env)) for key, group in counted.groupby(list(self.ANY_ENV))}
 
     @staticmethod
-    def _rates(runs: pd.DataFrame, by: tuple[str, ...]) -> dict[tuple, tuple[float, int]]:
-        """Core-seconds per budget unit and the number of runs behind it, per `by` group."""
+    def _rates(paid: pd.DataFrame, by: tuple[str, ...]) -> dict[tuple, tuple[float, int]]:
+        """Core-seconds per budget unit and the number of runs behind it, per `by` group of a
+        `cost_table(..., by=by)`."""
         per_unit = {unit: size for unit, _, size in UNITS.values()}
-        paid = cost_table(runs, by=by).sort_values("clock", ascending=False)  # "wall" first: "cpu" wins
+        paid = paid.sort_values("clock", ascending=False)  # "wall" first: "cpu" wins
         return {tuple(row[k] for k in by): (row["core_s"] / per_unit[row["unit"]], int(row["runs"]))
                 for _, row in paid.iterrows()}
 
