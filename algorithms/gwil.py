@@ -1,155 +1,77 @@
 """GWIL (Fickinger et al. 2022, Gromov-Wasserstein imitation learning) on the shared core.
 
 Per imitator episode, the Gromov-Wasserstein coupling T between the episode's state-action
-points (s_t, a_t) and one expert episode's (noisy states, clean actions), Euclidean distance
-matrices (the expert's divided by its maximum, the imitator's by the same number: `distance_scale`
-below), uniform marginals, square loss (POT's exact `ot.gromov.gromov_wasserstein`). GW only
+points (s_t, a_t) and one expert episode's (noisy states, clean actions): Euclidean distance
+matrices, uniform marginals, square loss (POT's exact `ot.gromov.gromov_wasserstein`). GW only
 compares distances *within* each domain, so it never needs the two state spaces to match: a
 permutation of the state's coordinates (shuffle noise) leaves it exactly unchanged, a general
-matrix does not.
+matrix does not. Every setting below was chosen by training it; docs/tuning.md, GWIL, has each
+variant's runs and figures, and the configs' brackets the values before.
 
-The defaults (`algorithms/configs/gwil.yaml`; docs/tuning.md, GWIL, has every variant trained):
-since session 16 distances and the imitator's states in the expert trajectory's unit, the reward
-standardised by the demonstrations' own, action weight 0.3. With the original's forms (each side's
-distances by their own maximum, standardised over recent imitator steps) and a running imitator
-unit, GWIL stood still on clean Hopper in 3 of 3 seeds; with the session-16 forms in 3 of 12 on
-each of the two VMs (2 under the stand-still flag's first living bar). The sorted-state term
-below, ramped in, was the default in sessions 20-21 and is off again: over 39 Hopper seed-runs
-each it left as many standing (12 against 13) and a lower mean (0.35 against 0.37), more under
-noise on the same CPU (10 of 15 against 7).
+Points. (s / sigma_s, w a / sigma_a): the state block over a scalar state unit, the action block
+over the expert actions' total std (sqrt of the summed variances, which a permutation keeps),
+weighted by `action_weight` w (1: the blocks at equal total std). The expert side's unit is its own
+trajectory's; the imitator's (`imitator_unit`) is by default the same (`expert`: right where the
+noise keeps the state's scale, as none and shuffle do), so a policy that barely moves is seen as
+barely moving. `running` (all imitator states so far) shrinks toward a standing policy's own sway
+and blows it up to the expert's size; `first_rollout` (a random policy's states) makes the expert's
+motion look 2.2x too large and pays a half-size gait (tests/test_gwil.py).
 
-Points. A point is (s / sigma_s, w a / sigma_a): the state block divided by a scalar state scale,
-the action block by the expert actions' total std sigma_a (both sides act in the same clean action
-space), weighted by `action_weight` w (1: at the expert's scales the two blocks have the same total
-std). Total std = sqrt of the sum of the coordinates' variances, so a permutation of coordinates
-leaves it unchanged. The expert side's sigma_s is its own trajectory's (a noise that scales the
-states does not change how much the actions weigh); the imitator's (`imitator_unit`) is by default
-the same, the expert trajectory's (`expert`: one unit for both sides, the right one where the
-noise keeps the state's scale, as none and shuffle do; off by the noise's scale otherwise), so an
-imitator whose states barely move is seen as barely moving. `running` (the default until session
-16) is the running total std of all imitator states seen so far; it is not a fixed unit: while a
-policy stands, its states come to dominate the statistics and the unit shrinks toward its own
-sway, which blows the sway up toward the expert's size (a standing policy's raw GW reward climbed
-from -0.048 to -0.011 per step, the expert's -0.014, under `distance_scale: expert_max`).
-`first_rollout` fixes the unit at the first rollout's (a random policy's states, total std ~3.1 on
-Hopper against the expert's 6.7), in which the expert's own motion looks 2.2x too large: it pays
-a half-size gait (tests/test_gwil.py).
+Scale (`distance_scale`). `episode_max`, the original's, divides each side's distances by their
+own maximum, which makes GW blind to size (the expert's motion at a tenth of its size has exactly
+the expert's GW distance, tested); `expert_max`, the default, divides both by the expert
+trajectory's largest distance, so how far a policy moves counts.
 
-Integral (`integral_weight`, off by default). GW compares distances, so it cannot see a constant
-added to a coordinate: the expert's episode with its forward velocity centred (a hop in place)
-earns exactly the expert's reward, and on clean Hopper the in-place hop a trained seed found is
-paid more than every demonstration (666 against 517-568 per 1,000 steps; the forward hops of the
-other seeds 260-284 on the AMD EPYC VM, 322-581 on the Intel Xeon VM, whose float differences
-step a slightly different episode: `python -m algorithms.gwil_probe`). A third block, the episode's running
-sum of states so far over `integral_horizon` steps (the expert trajectory's length, or the
-episode's own), sees it: for a velocity coordinate the sum is the distance travelled. It keeps
-GW's invariances under the paper's noises (sum(A s) = A sum(s) with B = 0; zero-mean Gaussian
-noise adds a random walk). At weight 10 the expert earns >3x its centred copy (tests); trained,
-it learns worse (docs/tuning.md, GWIL).
+Reward. The step's share of the GW distance, c_i = sum_j T_ij sum_kl (Da_ik - De_jl)^2 T_kl, as
+g_i = -n c_i (the paper's Eq. 5 times n: an episode's mean raw reward is minus its GW distance,
+whatever its length), then r_i = sigmoid((g_i - m) / s). m and s are the mean and std of the raw
+rewards of further demonstrations coupled against the imitated one (`reward_reference:
+demonstrations`: the zero point is an expert step, so surviving as the imitator's own average
+earns nothing; `reference_choice: nearest` picks them by GW distance), or of the last
+`reward_buffer` imitator steps (`imitator`, the original's). Why standardise: raw rewards are
+small and close together (an expert episode's mean about -0.02, a standing one's -0.07), so a
+constant that keeps them positive drowns them (1 + g paid an expert episode 990.8, standing ones
+977.5-982.5, and PPO stood). Why the sigmoid: on Hopper, which ends when the agent falls, a reward
+negative for half the steps teaches falling (`reward_map: identity`, the original's z, fell within
+13-51 steps in 6 of 6 runs); bounded, with no survival constant to tune. `absorbing_reward` adds to
+a terminating step the absorbing state's reward over the rest of the discounted horizon (DAC's
+treatment of termination, for a reward that can be negative).
 
-Start anchor (`start_anchor_mass`, off by default). Both domains start from the env's reset
-states (the noisy expert's first state is a reset state through the noise), so an episode's
-first point is one both sides know. Repeated in front of each side's points with `mass` of its
-marginal (the rest uniform), it is coupled with the other side's, and every step then pays for
-how its distance from the start differs from the expert's: a hop in place, which never leaves
-the start's forward velocity, is no longer an exact copy. Distances from a point are what
-permutations keep, so shuffle invariance holds (tests). At mass 0.5 the in-place hop earns what
-the demonstrations earn instead of more (a step's distance from the start is mostly its joints');
-trained, two seeds of three stand (docs/tuning.md, GWIL).
-
-Sorted states (`sorted_state_weight`, off by default). Another way to see levels: fused GW,
-which adds to GW's structure term a cost between the two sides' points themselves, w <M, T> +
-(1 - w) GW(T). A cost between states of two domains needs a description that the noise keeps;
-each state's coordinates sorted is one for shuffle (a permutation does not change the sorted
-values, so shuffle invariance holds, tested), and, unlike distances, it sees a level: a hop at
-2.4 m/s has a value a hop in place lacks. Each rank (the k-th smallest value) is standardised by
-the expert trajectory's own mean and std of that rank, else the joints' large angular velocities
-would drown the forward velocity's rank; M_ij is the mean squared difference over ranks.
-Under matrix noise (doubly-stochastic, Normal) sorted values change with the noise, as GW's
-distances do. At w = 0.2 the probe pays six trained policies nearly in order of their speed;
-trained at that weight from the start, four seeds of six stand: the term takes away the survival
-pay through which GW alone's seeds learn to live (docs/tuning.md, GWIL). `sorted_state_ramp_from`
-/ `_to` ramp w in over training (0 before, linear between, full after; the demonstrations'
-reference is recomputed as w moves), so the early rollouts, in which seeds learn to survive, are
-paid by GW alone, and the survivors are then paid by their speed. Under Normal-matrix noise the
-term misleads (all three seeds stand as it comes in), and over both VMs it did not beat GW alone
-(above).
-
-Scale (`distance_scale`). The original divides each side's distance matrix by its own maximum,
-which makes GW blind to size: an episode doing the expert's motion at a tenth of its size has
-exactly the expert episode's GW distance (tests/test_gwil.py), and a policy that stands and sways
-a little, or stands while its exploration noise scatters the action block, is coupled as a
-full-size gait (the PPO standing policies scored GW 0.02-0.06 against the expert's own 0.017).
-`expert_max` divides the imitator's distances by the expert trajectory's largest distance
-instead (each side in its own unit, above), so how far a policy moves counts: the shrunk
-episode is then ~10x as far as the expert's. `episode_max` (the original's) stays selectable.
-
-Raw step reward: the step's share of the GW distance, c_i = sum_j T_ij sum_kl (Da_ik - De_jl)^2
-T_kl, as g_i = -n c_i (the paper's Eq. 5 times n: an episode's mean raw reward is minus its GW
-distance, whatever its length).
-
-Standardised reward: r_i = sigmoid((g_i - m) / s), with m, s the mean and std of the raw rewards
-of the demonstrations after the imitated one, coupled against it (`reward_reference:
-demonstrations`, the default: the zero point is an expert step, so surviving as the imitator's
-own average earns nothing; `reference_choice: nearest` takes the ones nearest it by GW distance
-instead: under combined noise their raw rewards spread as clean ones do, the next ones' 6-95x
-wider), or of the last `reward_buffer` steps of earlier rollouts (`imitator`, the original's;
-the first rollout: its own). Why standardise at all: raw
-rewards are small numbers close together (on Hopper an expert episode's mean is about -0.02, one
-standing still -0.07 to -0.08, steps within an episode spread by 0.01-0.03), so a constant that
-keeps them positive (the former 1 + g) is a survival bonus that drowns them: an expert episode
-earned 990.8, standing ones 977.5-982.5 (-0.8 to -1.3%), and PPO learned to stand. Standardising over recent
-imitator steps (as the original standardises over its replay buffer) makes their spread the unit.
-The sigmoid then maps z to (0, 1): every step survived still earns a positive reward (on Hopper,
-which ends when the agent falls and whose expert never falls, a reward negative for half the steps,
-as the original's z, teaches the agent to fall: `reward_map: identity`, trained, falls within 13-51
-steps in 6 of 6 runs, docs/tuning.md), but a step 2 std better than the buffer earns
-~0.9 and one 2 std worse ~0.1 (`reward_temperature` k divides z by k, widening that range;
-trained at k = 3 with sorted states, every seed stood).
-Measured (tests/test_gwil.py's episodes: demonstration 1 against
-demonstration 0, 1,000 steps standing on demonstration 0's first state and action with a tiny
-drift): with the two in one first rollout the expert episode earns 692-704, the standing one
-307-323 (2.1-2.3x); after a rollout of standing episodes (the imitator stuck) 721-765 against
-385-428 (1.8-1.9x); after a rollout of random-policy episodes 611 against 72. Sigmoid rather
-than z + a constant: bounded, and no second constant (the survival bonus) to tune.
+Optional terms, each off by default because trained it did not beat GW alone:
+- Integral (`integral_weight`): a third block, the episode's running sum of states, which sees a
+  constant forward velocity (distance travelled) that GW's distances cannot; Hopper's observation
+  has no position, so GW alone pays a hop in place as much as the expert's gait.
+- Start anchor (`start_anchor_mass`): the reset state prepended to both sides with this much of
+  the marginal, so every step pays for its distance from the start.
+- Sorted states (`sorted_state_weight`, ramped by `sorted_state_ramp_from` / `_to`): fused GW with
+  a cost between each side's states sorted coordinate-wise (kept by shuffle; each rank standardised
+  by the expert's), which sees levels; the default in sessions 20-21.
 
 Episodes are coupled whole. An episode cut by the end of a rollout is carried to the next rollout
-per env (`env_ids`, `dones`): its states and actions so far are kept, and in the next rollout its
-piece is coupled as part of the whole episode so far (carry + piece). So:
-- the piece an episode has in the rollout where it starts (or any piece before its last) gets the
-  rewards of coupling the episode *so far* (all its steps up to the end of that rollout) against
-  the whole expert trajectory; PPO trains on those, they are never revised. They are biased low:
-  demonstration 1's first 256 steps score a mean raw reward of -0.024, its whole 1,000 -0.017
-  (its first 10: -0.043), still well above standing still (-0.07);
-- its piece in a later rollout gets, row for row, the raw rewards that coupling the whole episode
-  so far gives (carry + piece); in the rollout where it ends, those are the rewards of the
-  complete episode, the ones it would get were it inside one rollout (same model state), and
-  standardisation is a per-step function of the raw reward, so the same holds after it.
+per env (`env_ids`, `dones`): each piece gets the rewards of coupling the episode *so far* against
+the whole expert trajectory; PPO trains on those and they are never revised (biased low: a
+demonstration's first 256 steps score -0.024 per step, its whole 1,000 -0.017, standing -0.07). In
+the rollout where it ends, its piece gets, row for row, the rewards of the complete episode, the
+ones it would get were it inside one rollout (tests/test_gwil.py).
 
 Where this follows the original (facebookresearch/gwil, `replay_buffer.py`) and deviates, and why:
 - follows: state-action points (`gw_include_actions_*`: true), uniform marginals, exact GW (the
   README's runs: `gw_entropic=false`), one expert trajectory (episode `expert_episode` of the
   noisy demonstrations), reward from each step's share of the GW cost, rewards standardised
-  (`gw_normalize=true`; by what: below), complete episodes coupled (the original couples an
-  episode when it ends).
-- deviates: the state and action blocks are scaled (above); the original concatenates raw values,
-  where on Hopper the actions (total std 1.0 against the states' 6.7) would weigh ~2%, and a noise
-  that scales the states would change that share.
-- deviates: the raw reward is -n c_i, not -c_i (so it does not scale with 1 / episode length: with
-  -c_i a short episode's steps would look worse than a long one's for its length alone).
-- deviates (defaults since session 16): distances in the expert's unit, not each side's own
-  maximum (the original's normalisation is blind to size, so a standing policy was coupled as a
-  full-size gait); the imitator's states in the expert trajectory's unit, not a running one of
-  its own (which shrinks while it stands, "Points" above); standardised by
-  the demonstrations' raw rewards, not the imitator's (the original's, selectable as
-  `imitator`: over the last `reward_buffer` steps rather than the whole replay buffer, once, when
-  the rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
-  buffer at every sample); mapped through a sigmoid (above). Trained with the original's forms,
-  PPO stands still on clean Hopper (docs/tuning.md).
-- follows, since session 22: GW alone (`sorted_state_weight: 0`; the sorted term, ramped in, was
-  the default in sessions 20-21 and did not earn its place, above). It leaves a quarter of the
-  seeds standing on clean Hopper here (3 of 12 on each VM), since it cannot see a constant
-  forward velocity.
+  (`gw_normalize=true`; by what: above), complete episodes coupled (the original couples an
+  episode when it ends), GW alone (the sorted term did not earn its place).
+- deviates: the state and action blocks are scaled ("Points"); the original concatenates raw
+  values, where on Hopper the actions (total std 1.0 against the states' 6.7) would weigh ~2%, and
+  a noise that scales the states would change that share.
+- deviates: the raw reward is -n c_i, not -c_i (with -c_i a short episode's steps would look worse
+  than a long one's for its length alone).
+- deviates (defaults since session 16): distances and the imitator's states in the expert's unit,
+  not each side's own maximum and a running unit; standardised by the demonstrations, not the
+  imitator (the original's, selectable: over the last `reward_buffer` steps, once, when the
+  rollout, with SAC the episode, is relabelled, where the original re-standardises its whole
+  buffer at every sample); mapped through a sigmoid. Trained with the original's forms, PPO stood
+  still on clean Hopper in 3 of 3 seeds; with these, in about a quarter of the seeds, since GW
+  cannot see a constant forward velocity.
 - deviates: the learner is the core's PPO, not SAC, so every method shares one learner and one
   budget; `gwil-sac` follows the original with SB3 SAC. With PPO an episode's first pieces are
   trained on before it ends (above); with SAC every episode is coupled complete.
@@ -373,7 +295,7 @@ class GwilSettings:
     sac: SacSettings
     ppo: LearnerSettings
     distance_scale: Literal["episode_max", "expert_max"] = "episode_max"  # its own maximum or the expert trajectory's
-    reward_map: RewardMap = "sigmoid"  # what the standardised reward z passes through (docstring)
+    reward_map: RewardMap = "sigmoid"  # what the standardised reward z passes through (docstring, "Reward")
     # z's unit in the reference's stds: above 1 the sigmoid's slope reaches further from the
     # reference, so a step far from the expert's still earns by how far it is (docs/tuning.md, GWIL)
     reward_temperature: PositiveFloat = 1.0
