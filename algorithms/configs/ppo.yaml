@@ -45,8 +45,9 @@ hopper:
   # `benchmark/spec.py` writes it so). At `quick` it lifted the Hopper cells where a seed never
   # learned with the constant rate (PPO 0.49 -> 0.79, SAIL 0.57 -> 0.98, DIDA and TPIL under
   # Gaussian noise 0.73 -> 0.99 and 0.74 -> 0.96); at `paper` the constant rate collapses (DIDA
-  # combined 0.51, with the decay 0.95). Not on Swimmer (2 of 6 seeds swam with it, 5 of 6 without)
-  # nor for GWIL (gwil.yaml).
+  # combined 0.51, with the decay 0.95). Not yet on Swimmer (at `quick` 2 of 6 seeds swam with it,
+  # 5 of 6 without; at `paper` DIDA Swimmer/combined 0.35 -> 0.87 with it: decided in session 35,
+  # the flip and its reruns next, docs/tuning.md) nor for GWIL (gwil.yaml).
   learning_rate_schedule: linear
   learning_rate_horizon: 1000000
 swimmer:
