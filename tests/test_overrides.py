@@ -1,5 +1,6 @@
 """`bench run --set KEY=VALUE` and `--label`: checked overrides that change the run id, are
 recorded, reach the method; per-env settings merged at every depth."""
+import itertools
 import json
 
 import pandas as pd
@@ -44,24 +45,23 @@ def test_an_override_changes_the_id_and_the_config_and_types_are_kept():
 
 
 def test_a_setting_left_at_its_default_can_be_set_and_only_then_enters_the_config():
-    """dida.yaml and ppo.yaml leave Swimmer's ppo.learning_rate_schedule at LearnerSettings'
-    default (constant): --set may change it; the plain spec does not gain the key, so committed
-    run ids stay."""
-    plain = make_spec("dida", "swimmer", "shuffle", 0, "smoke")
+    """gwil.yaml leaves ppo.learning_rate_schedule at LearnerSettings' default (constant): --set
+    may change it; the plain spec does not gain the key, so committed run ids stay."""
+    plain = make_spec("gwil", "swimmer", "shuffle", 0, "smoke")
     assert "learning_rate_schedule" not in plain.config["ppo"]
-    linear = make_spec("dida", "swimmer", "shuffle", 0, "smoke",
+    linear = make_spec("gwil", "swimmer", "shuffle", 0, "smoke",
                        overrides=parse_overrides(["ppo.learning_rate_schedule=linear"]))
     assert linear.config["ppo"]["learning_rate_schedule"] == "linear"
     assert linear.overrides == {"ppo.learning_rate_schedule": "linear"} and linear.run_id != plain.run_id
     with pytest.raises(UserError, match="learning_rate_schedule is 'cosine'; valid: constant, linear"):
-        make_spec("dida", "swimmer", "shuffle", 0, "smoke",
+        make_spec("gwil", "swimmer", "shuffle", 0, "smoke",
                   overrides=parse_overrides(["ppo.learning_rate_schedule=cosine"]))
-    horizon = make_spec("dida", "swimmer", "shuffle", 0, "smoke", overrides=parse_overrides(
+    horizon = make_spec("gwil", "swimmer", "shuffle", 0, "smoke", overrides=parse_overrides(
         ["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"]))
     assert horizon.config["ppo"]["learning_rate_horizon"] == 1_000_000 and horizon.run_id != linear.run_id
     with pytest.raises(UserError, match="with --set ppo.learning_rate_horizon=1000000: .*applies to "
                                         "learning_rate_schedule linear only \\(it is 'constant'\\)"):
-        make_spec("dida", "swimmer", "shuffle", 0, "smoke",
+        make_spec("gwil", "swimmer", "shuffle", 0, "smoke",
                   overrides=parse_overrides(["ppo.learning_rate_horizon=1000000"]))
 
 
@@ -136,26 +136,27 @@ def test_a_per_env_section_may_only_change_existing_settings_keeping_their_types
         base.env_settings("x.yaml", "walker2d")
 
 
-def test_a_per_env_section_may_set_what_the_schema_defaults_as_set_would(tmp_path, monkeypatch):
-    """ppo.yaml's `hopper:` sets two settings that `default:` leaves to LearnerSettings (the
-    learning-rate horizon of the Table 1 campaign, docs/tuning.md). Hopper's specs equal those of
-    the runs made with the same `--set` before (config, config id and, without the label, run id:
-    `bench relabel` moves them), Swimmer's configs do not gain the keys (their run ids stay), and
-    a typo in the section is refused by name."""
+def test_the_shared_section_may_set_what_the_schema_defaults_as_set_would(tmp_path, monkeypatch):
+    """ppo.yaml's `default:` sets two settings that LearnerSettings leaves at their defaults (the
+    learning-rate horizon of the Table 1 campaign, docs/tuning.md; on Hopper since session 29, on
+    Swimmer since session 36). Each env's specs equal those of the runs made with the same `--set`
+    before (config, config id and, without the label, run id: `bench relabel` moves them), and a
+    typo in the section is refused by name."""
     import shutil
 
     import algorithms.base as base
 
     horizon = parse_overrides(["ppo.learning_rate_schedule=linear", "ppo.learning_rate_horizon=1000000"])
-    for algo, noise in [("gail", "none"), ("dida", "shuffle"), ("ppo", "none")]:
-        plain, with_set = (make_spec(algo, "hopper", noise, 0, "quick", overrides=o) for o in ({}, horizon))
+    for (algo, noise), env in itertools.product([("gail", "none"), ("dida", "shuffle"), ("ppo", "none")],
+                                                ("hopper", "swimmer")):
+        plain, with_set = (make_spec(algo, env, noise, 0, "quick", overrides=o) for o in ({}, horizon))
         assert plain.config == with_set.config and with_set.overrides == {}  # the --set changes nothing now
         assert plain.config_id == with_set.config_id and plain.run_id == with_set.run_id
         assert plain.config["ppo"]["learning_rate_horizon"] == 1_000_000
-        assert "learning_rate_horizon" not in make_spec(algo, "swimmer", noise, 0, "quick").config["ppo"]
     for path in base.CONFIG_DIR.glob("*.yaml"):
         shutil.copy(path, tmp_path)
     (tmp_path / "ppo.yaml").write_text((tmp_path / "ppo.yaml").read_text().replace("rate_horizon:", "rate_horison:"))
     monkeypatch.setattr(base, "CONFIG_DIR", tmp_path)
-    with pytest.raises(ValueError, match="ppo.yaml, section hopper: unknown setting 'learning_rate_horison'"):
-        base.shared_learner_settings("hopper")
+    with pytest.raises(UserError, match="gail on hopper: .*unknown setting learning_rate_horison; valid: .*"
+                                        "learning_rate_horizon"):
+        make_spec("gail", "hopper", "none", 0, "quick")

@@ -53,16 +53,15 @@ def test_relabel_bad_input(tmp_path):
 
 
 def test_a_horizon_at_the_budget_is_written_as_the_budgets_decay():
-    """On Hopper the shared learner decays to 0 at 1M env steps: at `paper` (1M) that is the
-    linear decay over the budget, spelt without the horizon, so the runs made with
+    """The shared learner decays to 0 at 1M env steps: at `paper` (1M) that is the linear decay
+    over the budget, spelt without the horizon, so the runs made with
     `--set ppo.learning_rate_schedule=linear` before the change are the defaults' runs now."""
     from algorithms.core.loop import HorizonDecay, learning_rate
 
     paper, quick = (make_spec("dida", "hopper", "none", 0, p).config["ppo"] for p in ("paper", "quick"))
     assert paper["learning_rate_schedule"] == "linear" and "learning_rate_horizon" not in paper
     assert quick["learning_rate_schedule"] == "linear" and quick["learning_rate_horizon"] == 1_000_000
-    swimmer = make_spec("dida", "swimmer", "none", 0, "quick").config["ppo"]
-    assert "learning_rate_schedule" not in swimmer and "learning_rate_horizon" not in swimmer
+    assert make_spec("dida", "swimmer", "none", 0, "paper").config["ppo"] == {**paper, "gamma": 0.9999}
     at_budget = learning_rate({**paper, "learning_rate_horizon": 1_000_000}, budget=1_000_000)
     assert not isinstance(at_budget, HorizonDecay) and type(at_budget) is type(learning_rate(paper, 1_000_000))
     assert [at_budget(p) for p in (1.0, 0.37, 0.0)] == [learning_rate(paper)(p) for p in (1.0, 0.37, 0.0)]
@@ -70,8 +69,8 @@ def test_a_horizon_at_the_budget_is_written_as_the_budgets_decay():
 
 
 def test_gwil_keeps_the_constant_rate_on_hopper_with_the_config_it_had():
-    """gwil.yaml's nulls unset ppo.yaml's Hopper decay: GWIL's Hopper learner settings are its
-    Swimmer ones but for gamma, with neither schedule key (so its committed run ids stay)."""
+    """gwil.yaml's nulls unset ppo.yaml's decay: GWIL's Hopper learner settings are its Swimmer
+    ones but for gamma, with neither schedule key (so its committed run ids stay)."""
     hopper, swimmer = (make_spec("gwil", e, "none", 0, "quick").config["ppo"] for e in ("hopper", "swimmer"))
     assert "learning_rate_schedule" not in hopper and "learning_rate_horizon" not in hopper
     assert {k: v for k, v in hopper.items() if k != "gamma"} == {k: v for k, v in swimmer.items() if k != "gamma"}

@@ -73,3 +73,19 @@ def test_bold_needs_a_win_over_doing_nothing_and_a_competitor():
     assert "| hopper | normal | — | 0.20 ± 0.00 | — | 0.00 ± 0.00 |" in normalised  # floor 0.29
     assert "**0.35 ± 0.00**" in normalised
     assert "beats doing nothing" in ours
+
+
+def test_a_cell_with_fewer_seeds_than_its_row_says_so_and_is_never_bold():
+    """A campaign part way: GAIL's one seed has the row's highest mean, but it is not the same
+    measurement as DIDA's two; the row with one seed per cell is left as it is."""
+    rows = [dict(env="hopper", noise="none", algo="dida", seed=s, return_mean=v, normalized_return=v / 3000)
+            for s, v in ((0, 2000.0), (1, 2200.0))]
+    rows += [dict(env="hopper", noise="none", algo="gail", seed=0, return_mean=3000.0, normalized_return=1.0),
+             dict(env="hopper", noise="gaussian", algo="dida", seed=0, return_mean=1500.0, normalized_return=0.5),
+             dict(env="hopper", noise="gaussian", algo="gail", seed=0, return_mean=2400.0, normalized_return=0.8)]
+    md = table1_markdown(cell_table(pd.DataFrame(rows)))
+    ours, normalised = md.split("## Normalised")[0], md.split("## Normalised")[1].split("## The paper's")[0]
+    assert "| hopper | none | **2100.0 ± 100.0** | 3000.0 ± 0.0 (1 seed) |" in ours
+    assert "| hopper | none | **0.70 ± 0.03** | 1.00 ± 0.00 (1 seed) |" in normalised
+    assert "| hopper | gaussian (mu=0, sigma=0.1) | 1500.0 ± 0.0 | **2400.0 ± 0.0** |" in ours
+    assert "fewer seeds than its row's fullest" in ours

@@ -31,7 +31,12 @@ default:
   sorted_state_weight: 0.0  # [0.2 in sessions 20-21]
   sorted_state_ramp_from: 0.0  # [0.15]
   sorted_state_ramp_to: 0.0  # [0.4]
-  ppo: {}  # the shared ppo.yaml as it is, except on Hopper (below)
+  ppo:
+    # the constant learning rate, not ppo.yaml's decay over 1M env steps (null: back to the
+    # learner's default): with the decay GWIL was lower in all three of its Hopper cells at `quick`
+    # and stood more often (docs/tuning.md, "The learning rate's schedule", session 28)
+    learning_rate_schedule: null
+    learning_rate_horizon: null
   sac:
     hidden: [256, 256]
     activation: relu
@@ -42,13 +47,6 @@ default:
     gamma: 0.99
     ent_coef: auto
     learning_starts: 10000
-hopper:
-  # the constant learning rate, not ppo.yaml's Hopper decay over 1M env steps (null: back to the
-  # learner's default): with the decay GWIL was lower in all three of its Hopper cells at `quick`
-  # and stood more often (docs/tuning.md, "The learning rate's schedule", session 28)
-  ppo:
-    learning_rate_schedule: null
-    learning_rate_horizon: null
 swimmer:
   sac:
     gamma: 0.9999  # merged into the default sac section, which keeps its other keys

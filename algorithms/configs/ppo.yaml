@@ -38,16 +38,15 @@ default:
   value_hidden: [128, 128]
   activation: tanh
   normalize_reward: true
-hopper:
-  # the Table 1 campaign's schedule (adopted in session 29; docs/tuning.md, "The learning rate's
-  # schedule"): a linear decay that reaches 0 at 1M env steps whatever the budget, so a `quick` run
-  # is the first 300k steps of a `paper` one (at `paper` it is the decay over the budget, and
-  # `benchmark/spec.py` writes it so). At `quick` it lifted the Hopper cells where a seed never
+  # the Table 1 campaign's schedule (docs/tuning.md, "The learning rate's schedule"): a linear
+  # decay that reaches 0 at 1M env steps whatever the budget, so a `quick` run is the first 300k
+  # steps of a `paper` one (at `paper` it is the decay over the budget, and `benchmark/spec.py`
+  # writes it so). On Hopper since session 29: at `quick` it lifted the cells where a seed never
   # learned with the constant rate (PPO 0.49 -> 0.79, SAIL 0.57 -> 0.98, DIDA and TPIL under
   # Gaussian noise 0.73 -> 0.99 and 0.74 -> 0.96); at `paper` the constant rate collapses (DIDA
-  # combined 0.51, with the decay 0.95). Not yet on Swimmer (at `quick` 2 of 6 seeds swam with it,
-  # 5 of 6 without; at `paper` DIDA Swimmer/combined 0.35 -> 0.87 with it: decided in session 35,
-  # the flip and its reruns next, docs/tuning.md) nor for GWIL (gwil.yaml).
+  # combined 0.51, with the decay 0.95). On Swimmer since session 36: at `paper` DIDA
+  # Swimmer/combined 0.35 -> 0.87 with it (at `quick`, which stops before Swimmer's climb, 2 of 6
+  # seeds swam with it, 5 of 6 without). Not for GWIL (gwil.yaml).
   learning_rate_schedule: linear
   learning_rate_horizon: 1000000
 swimmer:

@@ -7,6 +7,8 @@ standing level (mean within 5% of the env's standing return, std under 5% of it:
 1021.5 +- 0.3) is marked the same way and never bold either. Nor is a row's best cell bold when its
 mean does not beat doing nothing (the env's standing return, or its random return where no standing
 policy is measured): the best of a row where nothing imitates is not a win (Hopper / Normal's 70.8).
+A cell with fewer seeds than the row's fullest one (a campaign part way) says how many it has and
+is never bold either: a mean over fewer seeds is not the same measurement as its neighbours'.
 """
 from __future__ import annotations
 
@@ -133,16 +135,28 @@ def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
     grid = []
     for env, noise in rows:
         present = {a: index[(env, noise, a)] for a in algos if (env, noise, a) in index}
+        partial = partial_cells(present) if fmt is not _paper else set()
         values = {a: fmt(r)[1] for a, r in present.items()}
         finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)
-                  and not _marked(fmt, present[a])}
+                  and not _marked(fmt, present[a]) and a not in partial}
         best = max(finite.values()) if finite else None
         floor = do_nothing_level(env, normalised=fmt is _normalized)
         wins = best is not None and len(present) > 1 and (floor is None or best > floor)
-        grid.append([fmt(present[a])[0] if a in present else DASH for a in algos])
+        grid.append([DASH if a not in present else fmt(present[a])[0] + (_seeds_mark(present[a]) if a in partial else "")
+                     for a in algos])
         grid[-1] = [f"**{text}**" if wins and a in finite and finite[a] == best else text
                     for a, text in zip(algos, grid[-1])]
     return grid
+
+
+def partial_cells(present: dict) -> set[str]:
+    """The row's cells with fewer seeds than its fullest one."""
+    full = max((int(r.seeds) for r in present.values()), default=0)
+    return {a for a, r in present.items() if int(r.seeds) < full}
+
+
+def _seeds_mark(r) -> str:
+    return f" ({int(r.seeds)} seed{'s' if int(r.seeds) != 1 else ''})"
 
 
 def do_nothing_level(env: str, normalised: bool = False) -> float | None:
@@ -243,7 +257,8 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
         f"Final return: the trained policy's mean true return over the preset's final evaluation "
         f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold, "
         f"when it beats doing nothing (the env's standing return; where none is measured, its random "
-        f"return) and another method is in the row. "
+        f"return) and another method is in the row; a cell with fewer seeds than its row's fullest "
+        f"says how many, e.g. \"(2 seeds)\", and is never bold. "
         f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
         f"Coverage of the paper's Table 1: {coverage_text(table)}. "
