@@ -16,6 +16,11 @@ def format_duration(seconds: float) -> str:
     return f"{seconds // 60}m{seconds % 60:02d}s"
 
 
+def counted(n: int, noun: str) -> str:
+    """'1 worker', '2 workers': a count with its noun's plural where it needs one."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def progress_mode(workers: int) -> str:
     return "bar" if workers == 1 and sys.stderr.isatty() else "lines"
 

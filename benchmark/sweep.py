@@ -12,7 +12,7 @@ from algorithms import ALGORITHMS, METHODS
 from benchmark.executors import make_executor
 from benchmark.overrides import Overrides, check_overrides
 from benchmark.paths import check_outside_store, writable_folder
-from benchmark.progress import format_duration, progress_mode
+from benchmark.progress import counted, format_duration, progress_mode
 from benchmark.spec import RunSpec, make_spec
 from benchmark.store import finished_results, is_ok, remove_stale_staging, run_dir, run_identity, write_runs_csv
 from datasets.errors import UserError, unknown
@@ -131,7 +131,7 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
                   + ")" + (f", else per {origin}" if n_local < len(pending) else ""))
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
-                 f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {workers} worker{'s' if workers != 1 else ''}), priced per "
+                 f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {counted(workers, 'worker')}), priced per "
                  f"{origin}; store {out_dir}")
     return "\n".join(lines), n_local < len(pending)
 
@@ -172,7 +172,7 @@ def run_sweep(specs: list[RunSpec], out_dir: Path, workers: int, backend: str = 
     os.environ.setdefault("BENCH_PROGRESS", progress_mode(executor.workers))  # inherited by the workers
     print(f"bench run: {len(unique)} runs, {len(unique) - len(pending)} already finished (skipped), "
           f"{len(pending)} to run{f' ({retried} failed before, retried)' if retried else ''}; "
-          f"{executor.workers} worker{'s' if executor.workers != 1 else ''} ({backend}); store {out_dir}", file=sys.stderr)
+          f"{counted(executor.workers, 'worker')} ({backend}); store {out_dir}", file=sys.stderr)
     out_dir.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(out_dir)
     failures: list[dict] = []

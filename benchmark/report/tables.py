@@ -17,6 +17,7 @@ import math
 import pandas as pd
 
 from benchmark.paths import CONFIG_DIR
+from benchmark.progress import counted
 from benchmark.standing import LIVING_FRACTION
 from datasets.noise import PAPER_NOISES, parse_noise
 from datasets.tasks import tasks
@@ -156,7 +157,7 @@ def partial_cells(present: dict) -> set[str]:
 
 
 def _seeds_mark(r) -> str:
-    return f" ({int(r.seeds)} seed{'s' if int(r.seeds) != 1 else ''})"
+    return f" ({counted(int(r.seeds), 'seed')})"
 
 
 def do_nothing_level(env: str, normalised: bool = False) -> float | None:
