@@ -28,7 +28,7 @@ def test_markdown_bold_best_missing_and_paper():
     md = table1_markdown(cell_table(_runs()), n_failed=1)
     first = md.split("## Normalised")[0]
     assert "| hopper | shuffle | **2100.0 ± 100.0** | 400.0 ± 100.0 |" in first
-    assert "| hopper | none | — | 1000.0 ± 0.0 |" in first  # one method: no bold
+    assert "| hopper | none | — | 1000.0 ± 0.0 (1 seed) |" in first  # one method (and one seed): no bold
     assert "our expert 3393.7, the paper's 1813.6" in first and first.count("3393.7") == 1  # said once
     assert "Coverage of the paper's Table 1: 3 of 72 cells (dida 1 of 12, gwil 0 of 12" in first
     assert "gail 2 of 12, bc 0 of 12)" in first and "1 failed runs excluded" in first
@@ -75,17 +75,18 @@ def test_bold_needs_a_win_over_doing_nothing_and_a_competitor():
     assert "beats doing nothing" in ours
 
 
-def test_a_cell_with_fewer_seeds_than_its_row_says_so_and_is_never_bold():
-    """A campaign part way: GAIL's one seed has the row's highest mean, but it is not the same
-    measurement as DIDA's two; the row with one seed per cell is left as it is."""
-    rows = [dict(env="hopper", noise="none", algo="dida", seed=s, return_mean=v, normalized_return=v / 3000)
-            for s, v in ((0, 2000.0), (1, 2200.0))]
-    rows += [dict(env="hopper", noise="none", algo="gail", seed=0, return_mean=3000.0, normalized_return=1.0),
-             dict(env="hopper", noise="gaussian", algo="dida", seed=0, return_mean=1500.0, normalized_return=0.5),
-             dict(env="hopper", noise="gaussian", algo="gail", seed=0, return_mean=2400.0, normalized_return=0.8)]
+def test_a_cell_with_fewer_seeds_than_most_says_so_and_is_never_bold():
+    """A campaign part way: GAIL's one seed has the row's highest mean, but it is not the
+    measurement DIDA's two are (two seeds per cell is the table's usual count); a cell with more
+    seeds than usual (PPO's 8 on Hopper) is not marked."""
+    rows = [dict(env="hopper", noise=noise, algo="dida", seed=s, return_mean=v, normalized_return=v / 3000)
+            for noise in ("none", "gaussian") for s, v in ((0, 2000.0), (1, 2200.0))]
+    rows += [dict(env="hopper", noise="none", algo="gail", seed=0, return_mean=3000.0, normalized_return=1.0)]
+    rows += [dict(env="hopper", noise="gaussian", algo="ppo", seed=s, return_mean=2400.0 + s, normalized_return=0.8)
+             for s in range(8)]
     md = table1_markdown(cell_table(pd.DataFrame(rows)))
     ours, normalised = md.split("## Normalised")[0], md.split("## Normalised")[1].split("## The paper's")[0]
-    assert "| hopper | none | **2100.0 ± 100.0** | 3000.0 ± 0.0 (1 seed) |" in ours
-    assert "| hopper | none | **0.70 ± 0.03** | 1.00 ± 0.00 (1 seed) |" in normalised
-    assert "| hopper | gaussian (mu=0, sigma=0.1) | 1500.0 ± 0.0 | **2400.0 ± 0.0** |" in ours
-    assert "fewer seeds than its row's fullest" in ours
+    assert "| hopper | none | **2100.0 ± 100.0** | 3000.0 ± 0.0 (1 seed) | — |" in ours
+    assert "| hopper | none | **0.70 ± 0.03** | 1.00 ± 0.00 (1 seed) | — |" in normalised
+    assert "| hopper | gaussian (mu=0, sigma=0.1) | 2100.0 ± 100.0 | — | **2403.5 ± 2.3** |" in ours
+    assert "fewer seeds than most cells" in ours

@@ -7,8 +7,9 @@ standing level (mean within 5% of the env's standing return, std under 5% of it:
 1021.5 +- 0.3) is marked the same way and never bold either. Nor is a row's best cell bold when its
 mean does not beat doing nothing (the env's standing return, or its random return where no standing
 policy is measured): the best of a row where nothing imitates is not a win (Hopper / Normal's 70.8).
-A cell with fewer seeds than the row's fullest one (a campaign part way) says how many it has and
-is never bold either: a mean over fewer seeds is not the same measurement as its neighbours'.
+A cell with fewer seeds than the table's usual count (the most common one: a campaign part way)
+says how many it has and is never bold either: a mean over fewer seeds is not the measurement its
+neighbours are. Cells with more seeds (PPO's 8 on Hopper) are counted as usual.
 """
 from __future__ import annotations
 
@@ -133,10 +134,11 @@ def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
     Bold needs a competitor (two or more methods in the row) and a win: cells of standing
     policies are marked and left out, and the best is bold only above doing nothing."""
     index = {(r.env, r.noise, r.algo): r for r in table.itertuples()}
+    usual = usual_seeds(table) if fmt is not _paper else 0
     grid = []
     for env, noise in rows:
         present = {a: index[(env, noise, a)] for a in algos if (env, noise, a) in index}
-        partial = partial_cells(present) if fmt is not _paper else set()
+        partial = {a for a, r in present.items() if int(r.seeds) < usual}
         values = {a: fmt(r)[1] for a, r in present.items()}
         finite = {a: v for a, v in values.items() if v is not None and not math.isnan(v)
                   and not _marked(fmt, present[a]) and a not in partial}
@@ -150,10 +152,9 @@ def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
     return grid
 
 
-def partial_cells(present: dict) -> set[str]:
-    """The row's cells with fewer seeds than its fullest one."""
-    full = max((int(r.seeds) for r in present.values()), default=0)
-    return {a for a, r in present.items() if int(r.seeds) < full}
+def usual_seeds(table: pd.DataFrame) -> int:
+    """The table's most common seed count per cell (the larger on a tie; 0 for no cells)."""
+    return int(table.seeds.mode().max()) if len(table) else 0
 
 
 def _seeds_mark(r) -> str:
@@ -258,7 +259,7 @@ def table1_markdown(table: pd.DataFrame, n_failed: int = 0, refused: pd.DataFram
         f"Final return: the trained policy's mean true return over the preset's final evaluation "
         f"episodes, averaged over seeds ({'/'.join(map(str, seeds))} seeds per cell). Best per row in bold, "
         f"when it beats doing nothing (the env's standing return; where none is measured, its random "
-        f"return) and another method is in the row; a cell with fewer seeds than its row's fullest "
+        f"return) and another method is in the row; a cell with fewer seeds than most cells "
         f"says how many, e.g. \"(2 seeds)\", and is never bold. "
         f"A column is one method at one preset (`[label]`: a named variant, `bench run --label`); a cell "
         f"pools only runs with one config id.{f' {n_failed} failed runs excluded.' if n_failed else ''}",
