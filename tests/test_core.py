@@ -118,19 +118,22 @@ def test_gail_gradient_penalty_keeps_the_reward_from_vanishing_on_separable_data
 
 
 def test_a_method_file_can_override_the_shared_ppo_settings():
+    """gwil.yaml's `ppo:` nulls unset the shared decay for GWIL alone; the rest is shared."""
     from algorithms import get_algorithm
-    gail, dida = get_algorithm("gail").config("swimmer")["ppo"], get_algorithm("dida").config("swimmer")["ppo"]
-    assert gail["learning_rate_schedule"] == "linear" and "learning_rate_schedule" not in dida
-    assert {k: v for k, v in gail.items() if k != "learning_rate_schedule"} == dida  # the rest shared
+    gwil, dida = get_algorithm("gwil").config("swimmer")["ppo"], get_algorithm("dida").config("swimmer")["ppo"]
+    schedule = ("learning_rate_schedule", "learning_rate_horizon")
+    assert not set(schedule) & set(gwil) and [dida[k] for k in schedule] == ["linear", 1_000_000]
+    assert {k: v for k, v in gwil.items() if k not in schedule} == {k: v for k, v in dida.items() if k not in schedule}
 
 
 def test_linear_learning_rate_schedule_decays_to_zero_at_the_budget():
     _, norm = make_vec_env(_short_hopper(), 1, seed=0)
-    swimmer = shared_learner_settings("swimmer")  # the constant rate
-    cfg = {**swimmer, "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
+    constant = {k: v for k, v in shared_learner_settings("swimmer").items()  # LearnerSettings' default rate
+                if k not in ("learning_rate_schedule", "learning_rate_horizon")}
+    cfg = {**constant, "learning_rate": 3e-4, "learning_rate_schedule": "linear"}
     model = make_ppo(norm, cfg, seed=0)
     assert [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == pytest.approx([3e-4, 1.5e-4, 0.0])
-    assert make_ppo(norm, swimmer, seed=0).lr_schedule(0.1) == pytest.approx(swimmer["learning_rate"])
+    assert make_ppo(norm, constant, seed=0).lr_schedule(0.1) == pytest.approx(constant["learning_rate"])
     hopper = shared_learner_settings("hopper")  # the decay to 0 at 1M env steps (ppo.yaml)
     assert make_ppo(norm, hopper, seed=0, budget=300_000).lr_schedule(0.0) == pytest.approx(0.7 * hopper["learning_rate"])
     with pytest.raises(ValueError, match="learning_rate_schedule 'cosine'; valid: constant, linear"):
