@@ -131,7 +131,8 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
                   + ")" + (f", else per {origin}" if n_local < len(pending) else ""))
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
-                 f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {counted(workers, 'worker')}), priced per "
+                 f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {counted(workers, 'worker')}), "
+                 f"priced per "
                  f"{origin}; store {out_dir}")
     return "\n".join(lines), n_local < len(pending)
 

@@ -145,8 +145,8 @@ def _grid(table: pd.DataFrame, rows, algos, fmt) -> list[list[str]]:
         best = max(finite.values()) if finite else None
         floor = do_nothing_level(env, normalised=fmt is _normalized)
         wins = best is not None and len(present) > 1 and (floor is None or best > floor)
-        grid.append([DASH if a not in present else fmt(present[a])[0] + (_seeds_mark(present[a]) if a in partial else "")
-                     for a in algos])
+        texts = {a: fmt(r)[0] + (_seeds_mark(r) if a in partial else "") for a, r in present.items()}
+        grid.append([texts.get(a, DASH) for a in algos])
         grid[-1] = [f"**{text}**" if wins and a in finite and finite[a] == best else text
                     for a, text in zip(algos, grid[-1])]
     return grid
