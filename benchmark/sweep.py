@@ -132,8 +132,7 @@ def dry_run(specs: list[RunSpec], out_dir: Path, workers: int) -> tuple[str, boo
     lines.append(f"bench run --dry-run: {len(unique)} runs, {len(unique) - len(pending)} already finished, "
                  f"{len(pending)} would start: {env_steps:,} env steps + {updates:,} BC updates, about "
                  f"{core_h:,.1f} core-hours ({core_h / max(1, workers):,.1f} h on {counted(workers, 'worker')}), "
-                 f"priced per "
-                 f"{origin}; store {out_dir}")
+                 f"priced per {origin}; store {out_dir}")
     return "\n".join(lines), n_local < len(pending)
 
 
