@@ -83,6 +83,9 @@ def add_commands(sub) -> None:
     rp.add_argument("--in", dest="inputs", type=Path, nargs="+", action="extend",
                     help="results folders (default: every folder under results/ with a runs.csv)")
     rp.add_argument("--out", type=Path, help="report folder (default: DIR/report for one input)")
+    rp.add_argument("--rebuild", type=Path, metavar="REPORT_DIR",
+                    help="rebuild a report folder in place from the results folders it was built from "
+                         "(its sources.txt), e.g. results/report after new runs")
     rp.add_argument("--no-state-tsne", action="store_true", help="skip the state t-SNE figures (slowest)")
 
     rl = sub.add_parser("relabel", help="make a labelled variant's runs the defaults' runs, where today's defaults "
@@ -101,9 +104,14 @@ def check_seed(seed: int) -> None:
 def cmd_report(args) -> int:
     import sys
 
-    from benchmark.report.build import build_report
+    from benchmark.report.build import build_report, report_sources
     from benchmark.store import RUNS_CSV
 
+    if args.rebuild is not None:
+        if args.inputs or args.out:
+            raise UserError("--rebuild REPORT_DIR takes its results folders and its output from REPORT_DIR; "
+                            "leave out --in and --out")
+        args.inputs, args.out = report_sources(args.rebuild), args.rebuild
     inputs = args.inputs or sorted(p.parent for p in results_root().glob(f"*/{RUNS_CSV}"))
     if not inputs:
         raise UserError(f"no results folders under {results_root()}; run `bench run` first or pass --in DIR")

@@ -99,13 +99,13 @@ def test_every_run_in_the_committed_report_is_what_its_command_runs_now():
     """A default changed without its runs rerun or relabelled fails here, not in a reader's table:
     each run the committed report reads is remade, by today's code, under its own run id."""
     from benchmark.paths import PROJECT_ROOT
+    from benchmark.report.build import report_sources
 
-    sources = (PROJECT_ROOT / "results" / "report" / "README.md").read_text().splitlines()[1]
-    stores = sources.removeprefix("Built by `bench report` from: ").removesuffix(".").split(", ")
+    stores = report_sources(PROJECT_ROOT / "results" / "report")
     stale = []
     for store in stores:
-        for run_id in pd.read_csv(PROJECT_ROOT / store / "runs.csv", dtype=str).run_id:
-            spec = json.loads((PROJECT_ROOT / store / "runs" / run_id / "config.json").read_text())["spec"]
+        for run_id in pd.read_csv(store / "runs.csv", dtype=str).run_id:
+            spec = json.loads((store / "runs" / run_id / "config.json").read_text())["spec"]
             if not remade_run_id(spec) == run_id_of(spec) == run_id:
-                stale.append(f"{store}: {spec['algo']} {spec['env']} {spec['noise']} seed{spec['seed']}")
+                stale.append(f"{store.name}: {spec['algo']} {spec['env']} {spec['noise']} seed{spec['seed']}")
     assert len(stores) > 10 and stale == []

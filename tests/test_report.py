@@ -55,6 +55,12 @@ def test_report_from_the_fixture(tmp_path):
     again = tmp_path / "again"  # the same store gives the same report, byte for byte (no dates in the PDFs)
     bench_in_process("report", "--in", str(FIXTURE), "--out", str(again), "--no-state-tsne", check=True)
     assert _digest(again) == _digest(out)
+    assert (out / "sources.txt").read_text() == "tests/fixtures/results-mini\n"  # project-relative
+    rebuilt = tmp_path / "rebuilt"  # from its sources.txt alone, `--rebuild` remakes the whole report
+    rebuilt.mkdir()
+    shutil.copy(out / "sources.txt", rebuilt)
+    bench_in_process("report", "--rebuild", str(rebuilt), "--no-state-tsne", check=True)
+    assert _digest(rebuilt) == _digest(out)
 
 
 def _every_link_resolves(page_path: Path) -> None:
@@ -211,6 +217,13 @@ def test_an_unreadable_embedding_snapshot_is_left_out_with_a_note(tmp_path):
 def test_report_bad_input(tmp_path):
     assert_user_error(run_bench("report", "--in", str(tmp_path / "nope")), "not a results folder")
     assert_user_error(bench_in_process("report", "--in", str(FIXTURE), "--in", str(FIXTURE)), "need --out")
+    assert_user_error(bench_in_process("report", "--rebuild", str(tmp_path)), "has no sources.txt")
+    assert_user_error(bench_in_process("report", "--rebuild", str(tmp_path), "--in", str(FIXTURE)),
+                      "leave out --in and --out")
+    (tmp_path / "sources.txt").write_text("\n")
+    assert_user_error(bench_in_process("report", "--rebuild", str(tmp_path)), "lists no results folders")
+    (tmp_path / "sources.txt").write_text("results/no-such-store\n")
+    assert_user_error(bench_in_process("report", "--rebuild", str(tmp_path)), "not a results folder")
 
 
 def test_state_tsne_figures(tmp_path):

@@ -6,15 +6,29 @@ from pathlib import Path
 
 import pandas as pd
 
-from benchmark.paths import shown_path
+from benchmark.paths import PROJECT_ROOT, shown_path
 from benchmark.report import figures
 from benchmark.report.load import Results, load_results, task_scores
 from benchmark.report.stats import (MIN_RUNS_FOR_INTERVAL, aggregate, bootstrap_interval, interval_informative, iqm,
                                     mean, probability_of_improvement, probability_of_improvement_interval)
 from benchmark.report.tables import cell_table, method_order, standing_flags, table1_latex, table1_markdown
 from datasets.atomic import write_text
+from datasets.errors import UserError
 
 NOT_INFORMATIVE = f"n/a (< {MIN_RUNS_FOR_INTERVAL} runs per task)"
+SOURCES = "sources.txt"  # the results folders a report was built from, one per line: what `--rebuild` reads
+
+
+def report_sources(report: Path) -> list[Path]:
+    """The results folders a report folder was built from, so it can be rebuilt from them alone."""
+    listing = Path(report) / SOURCES
+    if not listing.is_file():
+        raise UserError(f"{report} has no {SOURCES}, so it is not a report folder written by `bench report`; "
+                        "pass its results folders with --in FOLDER ... --out DIR")
+    lines = [Path(line.strip()) for line in listing.read_text().splitlines() if line.strip()]
+    if not lines:
+        raise UserError(f"{listing} lists no results folders; pass them with --in FOLDER ... --out DIR")
+    return [line if line.is_absolute() else PROJECT_ROOT / line for line in lines]
 
 
 def _interval(tasks, statistic) -> str:
@@ -153,6 +167,8 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written += paths
         if note:
             notes.append(note)
+    write_text(out / SOURCES, "".join(f"{shown_path(f)}\n" for f in folders))
+    written.append(out / SOURCES)
     sources = ", ".join(shown_path(f) for f in folders)
     machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
