@@ -107,20 +107,21 @@ def cmd_report(args) -> int:
     from benchmark.report.build import build_report, report_sources
     from benchmark.store import RUNS_CSV
 
+    inputs, out_arg = args.inputs, args.out
     if args.rebuild is not None:
-        if args.inputs or args.out:
+        if inputs or out_arg:
             raise UserError("--rebuild REPORT_DIR takes its results folders and its output from REPORT_DIR; "
                             "leave out --in and --out")
-        args.inputs, args.out = report_sources(args.rebuild), args.rebuild
-    inputs = args.inputs or sorted(p.parent for p in results_root().glob(f"*/{RUNS_CSV}"))
+        inputs, out_arg = report_sources(args.rebuild), args.rebuild
+    inputs = inputs or sorted(p.parent for p in results_root().glob(f"*/{RUNS_CSV}"))
     if not inputs:
         raise UserError(f"no results folders under {results_root()}; run `bench run` first or pass --in DIR")
     for folder in inputs:
         if not (folder / RUNS_CSV).is_file():
             raise UserError(f"{folder} is not a results folder (no runs.csv); pass folders written by `bench run`")
-    if args.out is None and len(inputs) > 1:
+    if out_arg is None and len(inputs) > 1:
         raise UserError("several --in folders need --out DIR for the combined report")
-    out = (args.out or inputs[0] / "report").resolve()
+    out = (out_arg or inputs[0] / "report").resolve()
     from benchmark.sweep import check_writable
     check_writable(out)
     written, notes, stale = build_report([p.resolve() for p in inputs], out, state_figures=not args.no_state_tsne)

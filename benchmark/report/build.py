@@ -167,9 +167,10 @@ def build_report(folders: list[Path], out: Path, state_figures: bool = True) -> 
         written += paths
         if note:
             notes.append(note)
-    write_text(out / SOURCES, "".join(f"{shown_path(f)}\n" for f in folders))
+    shown = [shown_path(f) for f in folders]
+    write_text(out / SOURCES, "".join(f"{folder}\n" for folder in shown))
     written.append(out / SOURCES)
-    sources = ", ".join(shown_path(f) for f in folders)
+    sources = ", ".join(shown)
     machine = (f"Report built on {platform.machine()}, {platform.system()}. {len(results.runs)} ok runs, "
                f"{len(results.failed)} failed. {made_on(results.runs)}")
     stale = stale_runs(results.runs)
