@@ -83,7 +83,9 @@ def test_das_draws_follow_p_das():
 def test_the_labels_of_both_discriminators(noise_input):
     """Imitator states far from the noisy expert's: D_n must call expert and anchor noisy (1) and
     the imitator pure (0), on single embeddings or on D_p's pairs; D_p must score expert pairs
-    above imitator and anchor pairs."""
+    above imitator and anchor pairs. D_p's mix holds a fixed 10% of imitator rows: at SAR's floor
+    (alpha 0.01, ~3 imitator rows a round) its score on imitator pairs is an extrapolation that
+    came out above the expert's on one CI machine (1.93 vs 1.08) and below on this one."""
     rng = np.random.default_rng(0)
     obs = rng.normal(3.0, 0.5, size=(600, 4))
     expert = {"observations": obs, "next_observations": obs + 0.1, "actions": np.zeros((600, 1))}
@@ -93,7 +95,7 @@ def test_the_labels_of_both_discriminators(noise_input):
     cfg = {**ALGORITHMS["dida"].config("hopper"), "batch_size": 256, "lambda0": 0.0,
            "encoder_hidden": [32], "disc_hidden": [32], "learning_rate": 3e-3,
            "policy_updates_per_round": 1, "policy_minibatch_size": 256,  # one full-batch step, for time
-           "embedding_dim": 4, "noise_disc_input": noise_input}
+           "embedding_dim": 4, "noise_disc_input": noise_input, "sar": False, "fixed_alpha": 0.1}
     model = DomainAdversarialRewardModel(expert, anchor, cfg, seed=0)
     for _ in range(60):
         stats_ = model.update(imitator, progress=0.0)
@@ -107,7 +109,7 @@ def test_the_labels_of_both_discriminators(noise_input):
         assert p(imitator) < 0.1
     assert stats_["p_acc"] > 0.95
     r_e, r_a, r_i = (model.rewards(b).mean() for b in (expert, anchor, imitator))
-    assert r_e > r_a and r_e > r_i
+    assert r_e - max(r_a, r_i) > 0.2  # seeds 0-7 here: margins 0.32-0.99
 
 
 def test_a_per_domain_input_layer_starts_shared_and_is_the_noisy_domains_own():
