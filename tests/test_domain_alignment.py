@@ -53,21 +53,25 @@ def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
     assert min(p_acc) <= 0.8, p_acc
 
 
-# rounds of the probe per noise; measured without noise: AUC 0.97 / 0.98 at round 10, 0.999 at 15
-# (seeds 0 / 1), so the sanity condition stops at 15
-RANKING_ROUNDS = {"shuffle": 40, "none": 15}
+# AUC rounds per noise. Under shuffle the ranking oscillates from round to round (adversarial
+# training) and one round's AUC moves with the CPU's float kernels: seed 0 at round 40 measured
+# 0.73 (Intel VM), 0.72 (AMD EPYC, AVX2) and 0.88 (the same EPYC, ATEN_CPU_CAPABILITY=default);
+# seed 1 0.84 and 0.42. The mean over rounds 45-60 held 0.78-0.87 in every case measured (seeds
+# 0-3, both kernels; docs/dida.md, "The ranking test"), so the test averages those four rounds.
+# Without noise: AUC 0.97 / 0.98 at round 10, 0.999 at 15 (seeds 0 / 1), so it stops at 15.
+RANKING_ROUNDS = {"shuffle": (45, 50, 55, 60), "none": (15,)}
 
 
 @pytest.mark.parametrize("noise,threshold", [("shuffle", 0.7), ("none", 0.9)])
 @pytest.mark.parametrize("seed", PROBE_SEEDS)
 def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, threshold, seed):
     """Trained against a clean random-policy imitator, the reward ranks held-out clean expert
-    transitions above held-out clean random ones (the first runs: AUC 0.01-0.03 under shuffle; 8
-    G_f + D_p and 5 D_n steps per round: 0.37 / 0.52 at round 40, expected to fail until the
-    reward model took 4x the steps per round)."""
+    transitions above held-out clean random ones, AUC averaged over RANKING_ROUNDS (the first
+    runs: AUC 0.01-0.03 under shuffle; 8 G_f + D_p and 5 D_n steps per round: 0.37 / 0.52 at
+    round 40, expected to fail until the reward model took 4x the steps per round)."""
     rounds = RANKING_ROUNDS[noise]
-    res = run_probe("hopper", noise, seed, "random", rounds, (rounds,))
-    assert res["auc"][rounds] > threshold
+    res = run_probe("hopper", noise, seed, "random", max(rounds), rounds)
+    assert np.mean([res["auc"][r] for r in rounds]) > threshold, res["auc"]
 
 
 def toy_model(cfg_overrides, seed=0):
