@@ -2,9 +2,10 @@
 across them: Hopper's real demonstrations, the reward model alone (algorithms/alignment_probe.py).
 
 Each test runs the shipped defaults (`dida.yaml`); the first runs' settings (`LEGACY`) fail
-them (docs/dida.md, "Alignment settings", has the figures). The multi-round probes run seed 0 in
-the default run and seed 1 as well under `-m slow` (`tox -e slow`): a probe round is the reward
-model's real update, 1-4 s on 2 cores, and seed 1 alone cost ~200 core-seconds of the default run.
+them (docs/dida.md, "Alignment settings", has the figures). A probe round is the reward model's
+real update, ~1 s on one core, so most multi-round probes run seed 0 in the default run and seed 1
+as well under `-m slow` (`tox -e slow`); the ranking under shuffle pools three seeds in the default
+run, because one seed's answer moves with the CPU's float arithmetic.
 """
 import numpy as np
 import pytest
@@ -53,25 +54,32 @@ def test_a_perfect_imitator_does_not_lose_the_domain_game(seed):
     assert min(p_acc) <= 0.8, p_acc
 
 
-# AUC rounds per noise. Under shuffle the ranking oscillates from round to round (adversarial
-# training) and one round's AUC moves with the CPU's float kernels: seed 0 at round 40 measured
-# 0.73 (Intel VM), 0.72 (AMD EPYC, AVX2) and 0.88 (the same EPYC, ATEN_CPU_CAPABILITY=default);
-# seed 1 0.84 and 0.42. The mean over rounds 45-60 held 0.78-0.87 in every case measured (seeds
-# 0-3, both kernels; docs/dida.md, "The ranking test"), so the test averages those four rounds.
+# Under shuffle the ranking oscillates from round to round (adversarial training), and a run's
+# whole trajectory moves with the last bits of its float arithmetic (another CPU's kernels): one
+# round's AUC went from 0.84 to 0.42 (seed 1, round 40) and one seed's mean over rounds 45-60
+# from 0.85 to 0.63 (seed 0, ATEN_CPU_CAPABILITY=default). Pooled over three seeds that mean was
+# 0.81 and 0.78 (docs/dida.md, "The ranking test"), so the test pools them: ~180 probe rounds.
+RANKING_SEEDS = (0, 1, 2)
+RANKING_WINDOW = (45, 50, 55, 60)
 # Without noise: AUC 0.97 / 0.98 at round 10, 0.999 at 15 (seeds 0 / 1), so it stops at 15.
-RANKING_ROUNDS = {"shuffle": (45, 50, 55, 60), "none": (15,)}
+CLEAN_RANKING_ROUND = 15
 
 
-@pytest.mark.parametrize("noise,threshold", [("shuffle", 0.7), ("none", 0.9)])
-@pytest.mark.parametrize("seed", PROBE_SEEDS)
-def test_the_reward_ranks_clean_expert_above_clean_random_transitions(noise, threshold, seed):
+def test_under_shuffle_the_reward_ranks_clean_expert_above_clean_random_transitions():
     """Trained against a clean random-policy imitator, the reward ranks held-out clean expert
-    transitions above held-out clean random ones, AUC averaged over RANKING_ROUNDS (the first
-    runs: AUC 0.01-0.03 under shuffle; 8 G_f + D_p and 5 D_n steps per round: 0.37 / 0.52 at
-    round 40, expected to fail until the reward model took 4x the steps per round)."""
-    rounds = RANKING_ROUNDS[noise]
-    res = run_probe("hopper", noise, seed, "random", max(rounds), rounds)
-    assert np.mean([res["auc"][r] for r in rounds]) > threshold, res["auc"]
+    transitions above held-out clean random ones: AUC > 0.7 averaged over RANKING_WINDOW and
+    RANKING_SEEDS (the first runs: AUC 0.01-0.03; 8 G_f + D_p and 5 D_n steps per round: 0.37 /
+    0.52 at round 40, expected to fail until the reward model took 4x the steps per round)."""
+    aucs = {seed: run_probe("hopper", "shuffle", seed, "random", max(RANKING_WINDOW), RANKING_WINDOW)["auc"]
+            for seed in RANKING_SEEDS}
+    assert np.mean([list(auc.values()) for auc in aucs.values()]) > 0.7, aucs
+
+
+@pytest.mark.parametrize("seed", PROBE_SEEDS)
+def test_without_noise_the_reward_ranks_clean_expert_above_clean_random_transitions(seed):
+    """The same without noise, where the domains are one: AUC > 0.9 at CLEAN_RANKING_ROUND."""
+    res = run_probe("hopper", "none", seed, "random", CLEAN_RANKING_ROUND, (CLEAN_RANKING_ROUND,))
+    assert res["auc"][CLEAN_RANKING_ROUND] > 0.9
 
 
 def toy_model(cfg_overrides, seed=0):
