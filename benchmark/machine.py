@@ -9,14 +9,32 @@ from pathlib import Path
 import torch
 
 
+def cpu_model(cpuinfo: str) -> str | None:
+    """The first processor's model name with its family and model numbers. A VM may name its CPU
+    only by brand ("AMD EPYC" for a Zen 1 and a Zen 5 alike), whose matrix products differ 2-6x in
+    speed, so the numbers are what tell two such machines apart."""
+    fields: dict[str, str] = {}
+    for line in cpuinfo.splitlines():
+        if not line.strip():
+            if fields:
+                break  # the first processor's block is enough
+            continue
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    name = fields.get("model name")
+    if name is None:
+        return None
+    numbers = [f"{label} {fields[key]}" for key, label in (("cpu family", "family"), ("model", "model"))
+               if key in fields]
+    return f"{name} ({', '.join(numbers)})" if numbers else name
+
+
 def machine() -> str:
     """The CPU model (from /proc/cpuinfo where there is one), core count, OS and torch: what a
     throughput figure was measured on."""
     cpu = platform.processor() or platform.machine()
     try:
-        names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                 if line.startswith("model name")]
-        cpu = names[0] if names else cpu
+        cpu = cpu_model(Path("/proc/cpuinfo").read_text()) or cpu
     except OSError:
         pass
     return f"{cpu}, {os.cpu_count()} cores, {platform.system()}, torch {torch.__version__}, 1 thread"

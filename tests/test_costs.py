@@ -57,6 +57,17 @@ def test_estimates_on_another_machine_say_so(monkeypatch):
                                            "did not measure the prices in benchmark/configs/costs.yaml")
 
 
+def test_the_machine_names_the_cpu_generation():
+    """Two VMs that call their CPU "AMD EPYC" (a Zen 1 and a Zen 5) price runs apart."""
+    from benchmark.machine import cpu_model
+    block = "processor\t: {n}\nvendor_id\t: AuthenticAMD\ncpu family\t: {f}\nmodel\t\t: {m}\nmodel name\t: AMD EPYC\n"
+    zen5 = block.format(n=0, f=26, m=2) + "\n" + block.format(n=1, f=26, m=2)
+    assert cpu_model(zen5) == "AMD EPYC (family 26, model 2)"
+    assert cpu_model(block.format(n=0, f=23, m=1)) == "AMD EPYC (family 23, model 1)"
+    assert cpu_model("processor\t: 0\nmodel name\t: Some CPU\n") == "Some CPU"
+    assert cpu_model("processor\t: 0\nBogoMIPS\t: 100\n") is None  # no model name (an ARM board): platform's
+
+
 def test_a_resumed_store_is_priced_from_its_own_runs_on_this_machine():
     """The median of what the store's runs of one kind paid per unit here; runs another machine
     made, other presets, labels and failed runs do not count; a run with none of its env is priced
