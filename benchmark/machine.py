@@ -11,8 +11,8 @@ import torch
 
 def cpu_model(cpuinfo: str) -> str | None:
     """The first processor's model name with its family and model numbers. A VM may name its CPU
-    only by brand ("AMD EPYC" for a Zen 1 and a Zen 5 alike), whose matrix products differ 2-6x in
-    speed, so the numbers are what tell two such machines apart."""
+    only by brand ("AMD EPYC" for a Zen 1 and a Zen 5 alike, whose matrix products run at ~28 and
+    51-62 GFLOP/s), so the numbers are what keep one's runs and prices from standing for the other's."""
     fields: dict[str, str] = {}
     for line in cpuinfo.splitlines():
         if not line.strip():
