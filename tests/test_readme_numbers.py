@@ -1,0 +1,70 @@
+"""The README's "In short" tables are copied by hand from `results/report/table1.csv`; this keeps the
+copy honest: every cell's mean, standing count and seed count, the paper's DIDA column and the
+campaign's run count must say what the committed report and store say."""
+import csv
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+README = (ROOT / "README.md").read_text()
+METHODS = {"DIDA": "dida", "TPIL": "tpil", "GAIL": "gail", "BC": "bc", "SAIL": "sail", "GWIL": "gwil"}
+NOISES = {"none": "none", "shuffle": "shuffle", "doubly-stochastic": "doubly-stochastic", "Normal": "normal",
+          "Gaussian (sigma 0.1)": "gaussian", "combined": "combined"}
+CELL = re.compile(r"^(?P<mean>-?\d+\.\d\d)(?: †(?P<standing>\d+))?(?: \((?P<seeds>\d+) seeds\))?$")
+
+
+def _report() -> dict[tuple[str, str, str], dict[str, str]]:
+    with open(ROOT / "results" / "report" / "table1.csv") as f:
+        return {(r["env"], r["noise"], r["algo"]): r for r in csv.DictReader(f) if not r["label"]}
+
+
+def _in_short_table(preset: str) -> list[dict[str, str]]:
+    """The markdown table that follows the README's "At `<preset>`" line, as dicts keyed by header."""
+    start = README.index(f"At `{preset}` (")
+    lines = README[start:].splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("| env |"))
+    header = [c.strip() for c in lines[first].strip("|").split("|")]
+    rows = []
+    for line in lines[first + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append(dict(zip(header, (c.strip() for c in line.strip("|").split("|")))))
+    return rows
+
+
+@pytest.mark.parametrize("preset", ["quick", "paper"])
+def test_the_in_short_tables_say_what_the_report_says(preset):
+    report = _report()
+    rows = _in_short_table(preset)
+    assert len(rows) == 12, "one row per Table 1 cell"
+    for row in rows:
+        env, noise = row["env"].lower(), NOISES[row["noise"]]
+        for column, method in METHODS.items():
+            where = f"README `{preset}` {row['env']}/{row['noise']} {column}"
+            cell, entry = row[column], report.get((env, noise, f"{method}@{preset}"))
+            if cell == "—":
+                assert entry is None, f"{where}: '—' but the report has {entry['normalized_mean']}"
+                continue
+            parsed = CELL.match(cell)
+            assert parsed and entry is not None, f"{where}: {cell!r} has no report cell or does not parse"
+            assert parsed["mean"] == f"{float(entry['normalized_mean']):.2f}", f"{where}: {cell} against the report"
+            assert int(parsed["standing"] or 0) == int(entry["standing"]), f"{where}: {cell}, standing"
+            assert int(parsed["seeds"] or 3) == int(entry["seeds"]), f"{where}: {cell}, seeds"
+        paper = next(r for r in report.values() if (r["env"], r["noise"], r["method"]) == (env, noise, "dida"))
+        assert row["paper's DIDA"] == f"{float(paper['paper_normalized']):.2f}"
+
+
+def test_the_campaign_count_is_the_stores():
+    """"N of 216" counts the store's finished runs that belong to the suite (GWIL's extra Hopper seeds
+    3-5 there are not among them)."""
+    from benchmark.suites import get_suite
+    suite = get_suite("table1")
+    cells = {(a, e, n, str(seed)) for a in suite.algos for e in suite.envs for n in suite.noises
+             for seed in range(suite.seeds)}
+    with open(ROOT / "results" / "table1-paper" / "runs.csv") as f:
+        finished = sum(r["status"] == "ok" and (r["algo"], r["env"], r["noise"], r["seed"]) in cells
+                       for r in csv.DictReader(f))
+    claims = re.findall(rf"(\d+) of (?:its|the)\s+{len(cells)}\b", README)
+    assert claims and all(int(n) == finished for n in claims), (claims, finished)
