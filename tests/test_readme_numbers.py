@@ -1,6 +1,7 @@
-"""The README's "In short" tables are copied by hand from `results/report/table1.csv`; this keeps the
-copy honest: every cell's mean, standing count and seed count, the paper's DIDA column and the
-campaign's run count must say what the committed report and store say."""
+"""The README's tables (the first screen's and "In short") are copied by hand from
+`results/report/table1.csv`; this keeps the copy honest: every cell's mean, standing count and seed
+count, the paper's cells and the campaign's run count must say what the committed report and store
+say."""
 import csv
 import re
 from pathlib import Path
@@ -54,6 +55,33 @@ def test_the_in_short_tables_say_what_the_report_says(preset):
             assert int(parsed["seeds"] or 3) == int(entry["seeds"]), f"{where}: {cell}, seeds"
         paper = next(r for r in report.values() if (r["env"], r["noise"], r["method"]) == (env, noise, "dida"))
         assert row["paper's DIDA"] == f"{float(paper['paper_normalized']):.2f}"
+
+
+TOP_CELL = re.compile(r"^(?P<bold>\*\*)?(?P<mean>-?\d+\.\d\d)(?P=bold)?(?: †(?P<standing>\d+))? "
+                      r"\((?P<paper>-?\d+\.\d\d)(?P<paper_standing> †)?\)$")
+
+
+@pytest.mark.parametrize("env", ["Hopper", "Swimmer"])
+def test_the_front_tables_say_what_the_report_says(env):
+    """The first screen's `quick` tables: ours, its standing count, and the paper's cell (with its †)."""
+    report = _report()
+    start = README.index(f"| {env} | DIDA | TPIL |")
+    lines = README[start:].splitlines()
+    header = [c.strip() for c in lines[0].strip("|").split("|")]
+    rows = [dict(zip(header, (c.strip() for c in line.strip("|").split("|"))))
+            for line in lines[2:] if line.startswith("|")][:6]
+    noises = {"Gaussian": "gaussian", **NOISES}
+    assert len(rows) == 6
+    for row in rows:
+        for column, method in METHODS.items():
+            where = f"README's {env} table, {row[env]} {column}"
+            parsed, entry = TOP_CELL.match(row[column]), report.get((env.lower(), noises[row[env]], f"{method}@quick"))
+            assert parsed and entry is not None, f"{where}: {row[column]!r}"
+            assert parsed["mean"] == f"{float(entry['normalized_mean']):.2f}", where
+            assert int(parsed["standing"] or 0) == int(entry["standing"]), where
+            assert parsed["paper"] == f"{float(entry['paper_normalized']):.2f}", where
+            assert bool(parsed["paper_standing"]) == (entry["paper_standing"] == "True"), where
+            assert not (parsed["bold"] and parsed["standing"]), f"{where}: a standing cell is never bold"
 
 
 def test_the_campaign_count_is_the_stores():
