@@ -13,7 +13,7 @@ README = (ROOT / "README.md").read_text()
 METHODS = {"DIDA": "dida", "TPIL": "tpil", "GAIL": "gail", "BC": "bc", "SAIL": "sail", "GWIL": "gwil"}
 NOISES = {"none": "none", "shuffle": "shuffle", "doubly-stochastic": "doubly-stochastic", "Normal": "normal",
           "Gaussian (sigma 0.1)": "gaussian", "combined": "combined"}
-CELL = re.compile(r"^(?P<mean>-?\d+\.\d\d)(?: †(?P<standing>\d+))?(?: \((?P<seeds>\d+) seeds\))?$")
+CELL = re.compile(r"^(?P<mean>-?\d+\.\d\d)(?: †(?P<standing>\d+))?(?: \((?P<seeds>\d+) seeds?\))?$")
 
 
 def _report() -> dict[tuple[str, str, str], dict[str, str]]:
