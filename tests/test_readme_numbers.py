@@ -79,6 +79,7 @@ def test_the_front_tables_say_what_the_report_says(env):
             assert parsed and entry is not None, f"{where}: {row[column]!r}"
             assert parsed["mean"] == f"{float(entry['normalized_mean']):.2f}", where
             assert int(parsed["standing"] or 0) == int(entry["standing"]), where
+            assert int(entry["seeds"]) == 3, f"{where}: the table's header says 3 seeds"
             assert parsed["paper"] == f"{float(entry['paper_normalized']):.2f}", where
             assert bool(parsed["paper_standing"]) == (entry["paper_standing"] == "True"), where
             assert not (parsed["bold"] and parsed["standing"]), f"{where}: a standing cell is never bold"
