@@ -21,11 +21,10 @@ def _report() -> dict[tuple[str, str, str], dict[str, str]]:
         return {(r["env"], r["noise"], r["algo"]): r for r in csv.DictReader(f) if not r["label"]}
 
 
-def _in_short_table(preset: str) -> list[dict[str, str]]:
-    """The markdown table that follows the README's "At `<preset>`" line, as dicts keyed by header."""
-    start = README.index(f"At `{preset}` (")
-    lines = README[start:].splitlines()
-    first = next(i for i, line in enumerate(lines) if line.startswith("| env |"))
+def _table_after(marker: str) -> list[dict[str, str]]:
+    """The first markdown table at or after `marker` in the README, as dicts keyed by its header."""
+    lines = README[README.index(marker):].splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("|"))
     header = [c.strip() for c in lines[first].strip("|").split("|")]
     rows = []
     for line in lines[first + 2:]:
@@ -38,7 +37,7 @@ def _in_short_table(preset: str) -> list[dict[str, str]]:
 @pytest.mark.parametrize("preset", ["quick", "paper"])
 def test_the_in_short_tables_say_what_the_report_says(preset):
     report = _report()
-    rows = _in_short_table(preset)
+    rows = _table_after(f"At `{preset}` (")
     assert len(rows) == 12, "one row per Table 1 cell"
     for row in rows:
         env, noise = row["env"].lower(), NOISES[row["noise"]]
@@ -65,11 +64,7 @@ TOP_CELL = re.compile(r"^(?P<bold>\*\*)?(?P<mean>-?\d+\.\d\d)(?P=bold)?(?: †(?
 def test_the_front_tables_say_what_the_report_says(env):
     """The first screen's `quick` tables: ours, its standing count, and the paper's cell (with its †)."""
     report = _report()
-    start = README.index(f"| {env} | DIDA | TPIL |")
-    lines = README[start:].splitlines()
-    header = [c.strip() for c in lines[0].strip("|").split("|")]
-    rows = [dict(zip(header, (c.strip() for c in line.strip("|").split("|"))))
-            for line in lines[2:] if line.startswith("|")][:6]
+    rows = _table_after(f"| {env} | DIDA | TPIL |")
     noises = {"Gaussian": "gaussian", **NOISES}
     assert len(rows) == 6
     for row in rows:
