@@ -3,10 +3,13 @@
 count, the paper's cells and the campaign's run count must say what the committed report and store
 say."""
 import csv
+import itertools
 import re
 from pathlib import Path
 
 import pytest
+
+from benchmark.report.html import pipe_table_rows
 
 ROOT = Path(__file__).parent.parent
 README = (ROOT / "README.md").read_text()
@@ -25,13 +28,9 @@ def _table_after(marker: str) -> list[dict[str, str]]:
     """The first markdown table at or after `marker` in the README, as dicts keyed by its header."""
     lines = README[README.index(marker):].splitlines()
     first = next(i for i, line in enumerate(lines) if line.startswith("|"))
-    header = [c.strip() for c in lines[first].strip("|").split("|")]
-    rows = []
-    for line in lines[first + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append(dict(zip(header, (c.strip() for c in line.strip("|").split("|")))))
-    return rows
+    table = list(itertools.takewhile(lambda line: line.startswith("|"), lines[first:]))
+    header, *body = pipe_table_rows(table)
+    return [dict(zip(header, row)) for row in body]
 
 
 @pytest.mark.parametrize("preset", ["quick", "paper"])

@@ -46,6 +46,14 @@ def _cell_class(text: str) -> str:
     return ' class="missing"' if text.strip() == "—" else ""
 
 
+def pipe_table_rows(lines: list[str]) -> list[list[str]]:
+    """A Markdown pipe table's rows as stripped cells, header first, its `|---|` rule dropped (the
+    one reader of the tables the report and README write, so a test of README reads what this page
+    shows)."""
+    return [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in lines if not set(line.strip()) <= set("|-: ")]
+
+
 def markdown_to_html(markdown: str, anchors: frozenset[str] = frozenset()) -> str:
     """The subset the report writes: headings, paragraphs, list items and pipe tables; a Table 1
     cell whose runs are on the page (`anchors`) links to them."""
@@ -53,9 +61,7 @@ def markdown_to_html(markdown: str, anchors: frozenset[str] = frozenset()) -> st
 
     def flush_table():
         if table:
-            rows = [[c.strip() for c in line.strip().strip("|").split("|")]
-                    for line in table if not set(line) <= set("|-: ")]
-            head, body = rows[0], rows[1:]
+            head, *body = pipe_table_rows(table)
             cell_table = head[:2] == ["env", "noise"]  # Table 1's grids: each cell links to its runs
 
             def cell(row, i, c):
