@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from benchmark.report.html import pipe_table_rows
+from benchmark.report.tables import do_nothing_level
 
 ROOT = Path(__file__).parent.parent
 README = (ROOT / "README.md").read_text()
@@ -55,28 +56,38 @@ def test_the_in_short_tables_say_what_the_report_says(preset):
         assert row["paper's DIDA"] == f"{float(paper['paper_normalized']):.2f}"
 
 
-TOP_CELL = re.compile(r"^(?P<bold>\*\*)?(?P<mean>-?\d+\.\d\d)(?P=bold)?(?: †(?P<standing>\d+))? "
-                      r"\((?P<paper>-?\d+\.\d\d)(?P<paper_standing> †)?\)$")
+TOP_CELL = re.compile(r"^(?P<bold>\*\*)?(?P<mean>-?\d+\.\d\d)(?P=bold)?(?: †(?P<standing>\d+))?"
+                      r"(?: \((?P<seeds>\d+) seeds\))? \((?P<paper>-?\d+\.\d\d)(?P<paper_standing> †)?\)$")
+FRONT_PRESET = "quick"
 
 
 @pytest.mark.parametrize("env", ["Hopper", "Swimmer"])
 def test_the_front_tables_say_what_the_report_says(env):
-    """The first screen's `quick` tables: ours, its standing count, and the paper's cell (with its †)."""
+    """The first screen's tables: ours, its standing and seed counts, the paper's cell (with its †),
+    and bold exactly where the header says: a row's best cell, no seed standing, above standing."""
     report = _report()
     rows = _table_after(f"| {env} | DIDA | TPIL |")
     noises = {"Gaussian": "gaussian", **NOISES}
     assert len(rows) == 6
     for row in rows:
+        cells = {}
         for column, method in METHODS.items():
             where = f"README's {env} table, {row[env]} {column}"
-            parsed, entry = TOP_CELL.match(row[column]), report.get((env.lower(), noises[row[env]], f"{method}@quick"))
+            key = (env.lower(), noises[row[env]], f"{method}@{FRONT_PRESET}")
+            parsed, entry = TOP_CELL.match(row[column]), report.get(key)
             assert parsed and entry is not None, f"{where}: {row[column]!r}"
             assert parsed["mean"] == f"{float(entry['normalized_mean']):.2f}", where
             assert int(parsed["standing"] or 0) == int(entry["standing"]), where
-            assert int(entry["seeds"]) == 3, f"{where}: the table's header says 3 seeds"
+            assert int(parsed["seeds"] or 3) == int(entry["seeds"]), f"{where}: seeds"
             assert parsed["paper"] == f"{float(entry['paper_normalized']):.2f}", where
             assert bool(parsed["paper_standing"]) == (entry["paper_standing"] == "True"), where
-            assert not (parsed["bold"] and parsed["standing"]), f"{where}: a standing cell is never bold"
+            cells[column] = parsed
+        moving = {c: float(p["mean"]) for c, p in cells.items() if not p["standing"]}
+        best = max(moving.values(), default=None)
+        floor = do_nothing_level(env.lower(), normalised=True)
+        bold = {c for c, p in cells.items() if p["bold"]}
+        expected = {c for c, v in moving.items() if v == best and best > floor}
+        assert bold == expected, f"README's {env} table, {row[env]}: bold {sorted(bold)}, the rule gives {sorted(expected)}"
 
 
 def test_the_campaign_count_is_the_stores():
