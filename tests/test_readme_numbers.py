@@ -58,7 +58,7 @@ def test_the_in_short_tables_say_what_the_report_says(preset):
 
 TOP_CELL = re.compile(r"^(?P<bold>\*\*)?(?P<mean>-?\d+\.\d\d)(?P=bold)?(?: †(?P<standing>\d+))?"
                       r"(?: \((?P<seeds>\d+) seeds\))? \((?P<paper>-?\d+\.\d\d)(?P<paper_standing> †)?\)$")
-FRONT_PRESET = "quick"
+FRONT_PRESET = "paper"
 
 
 @pytest.mark.parametrize("env", ["Hopper", "Swimmer"])
