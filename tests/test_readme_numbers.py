@@ -34,9 +34,9 @@ def _table_after(marker: str) -> list[dict[str, str]]:
     return [dict(zip(header, row)) for row in body]
 
 
-@pytest.mark.parametrize("preset", ["quick", "paper"])
-def test_the_in_short_tables_say_what_the_report_says(preset):
-    report = _report()
+def test_the_in_short_table_says_what_the_report_says():
+    """Its `quick` grid (the `paper` one is the first screen's, below)."""
+    preset, report = "quick", _report()
     rows = _table_after(f"At `{preset}` (")
     assert len(rows) == 12, "one row per Table 1 cell"
     for row in rows:
